@@ -1,0 +1,315 @@
+//! The `restyle` command line: `plugins`, `templates`, `apply`, `run`, `batch`.
+//!
+//! Exit status: 0 on success, 1 when the work failed (a bad file, a failed
+//! filter, any failed file of a batch), 2 for a malformed command line.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::{ArgAction, CommandFactory, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::error::{Error, Result};
+use crate::help;
+use crate::job::{BatchOptions, JobFiles, run_batch, run_job};
+use crate::pipeline::{Plan, read_pipeline, single_step};
+use crate::registry::Registry;
+use crate::services::{Services, Verbosity};
+
+/// Restyle: reshape product photos by their character lines.
+#[derive(Parser, Debug)]
+#[command(name = "restyle", version, about, long_about = None)]
+struct Cli {
+    /// More output (-v info, -vv debug).
+    #[arg(short, long, action = ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Only errors.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// List the filters of every plugin found, with their parameters.
+    Plugins {
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the product templates found.
+    Templates {
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run one filter on one image. `restyle apply FILTER --help` lists its parameters.
+    #[command(disable_help_flag = true)]
+    Apply {
+        /// Filter id (see `restyle plugins`).
+        filter: Option<String>,
+        /// Input image.
+        input: Option<PathBuf>,
+        /// Output image (PNG, JPEG, TIFF or WebP, by extension).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Curves file to load into the document.
+        #[arg(long, value_name = "FILE")]
+        curves: Option<PathBuf>,
+        /// Write the document's curves here afterwards.
+        #[arg(long, value_name = "FILE")]
+        save_curves: Option<PathBuf>,
+        /// Filter parameters as key=value.
+        #[arg(value_name = "key=value")]
+        params: Vec<String>,
+        /// Print help (with FILTER: the filter's parameters).
+        #[arg(short, long, action = ArgAction::SetTrue)]
+        help: bool,
+    },
+    /// Run a pipeline file on one image.
+    Run {
+        /// Pipeline file (TOML, [[step]] tables).
+        pipeline: PathBuf,
+        /// Input image.
+        input: PathBuf,
+        /// Output image.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Curves file to load into the document.
+        #[arg(long, value_name = "FILE")]
+        curves: Option<PathBuf>,
+        /// Write the document's curves here afterwards.
+        #[arg(long, value_name = "FILE")]
+        save_curves: Option<PathBuf>,
+    },
+    /// Run a pipeline over many images (files or folders) in parallel.
+    Batch {
+        /// Pipeline file.
+        pipeline: PathBuf,
+        /// Input images or folders of images.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output folder: results are written as OUTDIR/<input file name>.
+        #[arg(short, long, value_name = "OUTDIR")]
+        output: PathBuf,
+        /// Load curves from DIR/<input stem>.curves.json for each input.
+        #[arg(long, value_name = "DIR")]
+        curves_dir: Option<PathBuf>,
+        /// Also write OUTDIR/<input stem>.curves.json for each result.
+        #[arg(long)]
+        save_curves: bool,
+        /// Worker threads (default: one per core).
+        #[arg(short, long, default_value_t = 0)]
+        jobs: usize,
+    },
+}
+
+fn verbosity(cli: &Cli) -> Verbosity {
+    match (cli.quiet, cli.verbose) {
+        (true, _) => Verbosity::Quiet,
+        (false, 0) => Verbosity::Normal,
+        (false, 1) => Verbosity::Verbose,
+        _ => Verbosity::Debug,
+    }
+}
+
+fn load_registry(v: Verbosity) -> Registry {
+    let reg = Registry::discover();
+    if v >= Verbosity::Normal {
+        for w in reg.all_warnings() {
+            eprintln!("restyle: warning: {w}");
+        }
+    }
+    reg
+}
+
+fn run_single(plan: &Plan, reg: &Registry, files: JobFiles, v: Verbosity) -> Result<()> {
+    // A progress bar for the filter's own progress, only on a terminal.
+    let bar = if std::io::stderr().is_terminal() && v > Verbosity::Quiet {
+        let b = ProgressBar::new(1000);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} {bar:30} {percent:>3}% {msg}")
+                .expect("valid template"),
+        );
+        b.enable_steady_tick(Duration::from_millis(120));
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let make = |label: &str| {
+        bar.set_position(0);
+        bar.set_message(label.to_owned());
+        Services::new(label, v).with_bar(bar.clone())
+    };
+    let out = run_job(plan, reg, &files, v, &make);
+    bar.finish_and_clear();
+    let doc = out?;
+    if v >= Verbosity::Verbose {
+        eprintln!(
+            "restyle: wrote {} ({}×{}, {} curves)",
+            files.output.display(),
+            doc.image.width(),
+            doc.image.height(),
+            doc.curves.len()
+        );
+    }
+    Ok(())
+}
+
+fn dispatch(cli: Cli) -> Result<i32> {
+    let v = verbosity(&cli);
+    match cli.command {
+        Command::Plugins { json } => {
+            let reg = Registry::discover();
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&help::plugins_json(&reg)).expect("json")
+                );
+            } else {
+                for w in reg.all_warnings() {
+                    eprintln!("restyle: warning: {w}");
+                }
+                print!("{}", help::plugins_text(&reg));
+            }
+            Ok(0)
+        }
+        Command::Templates { json } => {
+            let list = crate::templates::discover();
+            if json {
+                println!("{}", serde_json::to_string_pretty(&list).expect("json"));
+            } else {
+                for w in &list.warnings {
+                    eprintln!("restyle: warning: {w}");
+                }
+                for t in &list.templates {
+                    println!(
+                        "{:<32} {:<8} {:<10} {}",
+                        t.id,
+                        t.version,
+                        t.kind,
+                        t.path.display()
+                    );
+                }
+                if list.templates.is_empty() {
+                    println!("no templates found");
+                }
+                let dirs: Vec<String> = list
+                    .search_path
+                    .iter()
+                    .map(|d| d.display().to_string())
+                    .collect();
+                println!("searched: {}", dirs.join(", "));
+            }
+            Ok(0)
+        }
+        Command::Apply {
+            filter,
+            input,
+            output,
+            curves,
+            save_curves,
+            params,
+            help,
+        } => {
+            let Some(filter) = filter else {
+                let mut cmd = Cli::command();
+                let apply = cmd.find_subcommand_mut("apply").expect("apply exists");
+                apply.print_help().ok();
+                return Ok(if help { 0 } else { 2 });
+            };
+            let reg = load_registry(if help { Verbosity::Quiet } else { v });
+            if help {
+                let (_, d) = reg.find(&filter)?;
+                print!("{}", help::filter_help(d));
+                return Ok(0);
+            }
+            let (Some(input), Some(output)) = (input, output) else {
+                return Err(Error::Usage(format!(
+                    "usage: restyle apply {filter} IN -o OUT [key=value ...] (see restyle apply {filter} --help)"
+                )));
+            };
+            let plan = single_step(&reg, &filter, &params)?;
+            let files = JobFiles {
+                input,
+                output,
+                curves,
+                save_curves,
+            };
+            run_single(&plan, &reg, files, v)?;
+            Ok(0)
+        }
+        Command::Run {
+            pipeline,
+            input,
+            output,
+            curves,
+            save_curves,
+        } => {
+            let reg = load_registry(v);
+            let plan = read_pipeline(&pipeline, &reg)?;
+            let files = JobFiles {
+                input,
+                output,
+                curves,
+                save_curves,
+            };
+            run_single(&plan, &reg, files, v)?;
+            Ok(0)
+        }
+        Command::Batch {
+            pipeline,
+            inputs,
+            output,
+            curves_dir,
+            save_curves,
+            jobs,
+        } => {
+            let reg = load_registry(v);
+            let plan = read_pipeline(&pipeline, &reg)?;
+            let opts = BatchOptions {
+                out_dir: output,
+                curves_dir,
+                save_curves,
+                jobs,
+                verbosity: v,
+            };
+            let report = run_batch(&plan, &reg, &inputs, &opts)?;
+            if v > Verbosity::Quiet || !report.failed.is_empty() {
+                eprintln!(
+                    "restyle: batch: {} done, {} failed",
+                    report.done.len(),
+                    report.failed.len()
+                );
+            }
+            for (p, e) in &report.failed {
+                eprintln!("restyle:   {}: {e}", p.display());
+            }
+            Ok(if report.failed.is_empty() { 0 } else { 1 })
+        }
+    }
+}
+
+/// Parse the process's arguments, run, and return the exit status.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            e.print().ok();
+            return code;
+        }
+    };
+    match dispatch(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("restyle: error: {e}");
+            match e {
+                Error::Usage(_) | Error::Param(_) => 2,
+                _ => 1,
+            }
+        }
+    }
+}

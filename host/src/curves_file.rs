@@ -1,0 +1,41 @@
+//! Reading and writing curves files (`--curves`, `--save-curves`).
+
+use std::io::Write;
+use std::path::Path;
+
+use restyle_sdk::CurvesFile;
+
+use crate::error::{Error, Result};
+use crate::files::write_atomic;
+
+/// Read and validate a curves file. Syntax errors carry line and column;
+/// shape errors name the curve.
+pub fn read_curves(path: &Path) -> Result<CurvesFile> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    CurvesFile::from_json(&text).map_err(|message| Error::Curves {
+        path: path.to_owned(),
+        message,
+    })
+}
+
+/// Write a curves file atomically.
+pub fn write_curves(path: &Path, file: &CurvesFile) -> Result<()> {
+    let text = file.to_json();
+    write_atomic(path, |w: &mut dyn Write| {
+        w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truncated_file_names_file_and_position() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.json");
+        std::fs::write(&p, "{\"curves\": [{\"id\": \"roof\", \"source\": [[1, 2],").unwrap();
+        let e = read_curves(&p).unwrap_err().to_string();
+        assert!(e.contains("c.json") && e.contains("line 1 column"), "{e}");
+    }
+}

@@ -1,0 +1,260 @@
+//! Reading and writing images (PNG, JPEG, TIFF, WebP) through `image`.
+//!
+//! 16-bit samples and alpha are kept end to end where the format can hold
+//! them; where it cannot (JPEG, WebP), the caller is told what was lost.
+//! Decoding is bounded so a decompression bomb or absurd dimensions are
+//! refused before memory is spent.
+
+use std::io::{BufReader, Write};
+use std::path::Path;
+
+use image::{DynamicImage, ImageFormat, ImageReader, Limits};
+use restyle_sdk::{ColorLayout, Image, Pixels};
+
+use crate::error::{Error, Result};
+use crate::files::write_atomic;
+
+/// Largest width or height accepted.
+pub const MAX_DIMENSION: u32 = 65_535;
+/// Largest decoded buffer, in bytes (a 24 MP RGBA 16-bit image is 192 MB).
+pub const MAX_DECODED_BYTES: u64 = 2 << 30;
+
+/// Extensions `write_image` understands.
+pub const WRITABLE: &[&str] = &["png", "jpg", "jpeg", "tif", "tiff", "webp"];
+
+/// Whether a path looks like an image this host reads (by extension).
+pub fn is_image_path(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| WRITABLE.contains(&e.to_ascii_lowercase().as_str()))
+}
+
+fn limits() -> Limits {
+    let mut l = Limits::default();
+    l.max_image_width = Some(MAX_DIMENSION);
+    l.max_image_height = Some(MAX_DIMENSION);
+    l.max_alloc = Some(MAX_DECODED_BYTES);
+    l
+}
+
+/// Read an image, keeping its bit depth (8 or 16; float becomes 16) and
+/// channels.
+pub fn read_image(path: &Path) -> Result<Image> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let decode_err = |message: String| Error::Decode {
+        path: path.to_owned(),
+        message,
+    };
+    let mut reader = ImageReader::new(BufReader::new(file))
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?;
+    if reader.format().is_none() {
+        return Err(decode_err(
+            "not a recognised image format (expected PNG, JPEG, TIFF or WebP)".into(),
+        ));
+    }
+    reader.limits(limits());
+    let dynamic = reader.decode().map_err(|e| decode_err(e.to_string()))?;
+    Ok(from_dynamic(dynamic))
+}
+
+fn from_dynamic(d: DynamicImage) -> Image {
+    let (w, h) = (d.width(), d.height());
+    let (layout, pixels) = match d {
+        DynamicImage::ImageLuma8(b) => (ColorLayout::Gray, Pixels::U8(b.into_raw())),
+        DynamicImage::ImageLumaA8(b) => (ColorLayout::GrayAlpha, Pixels::U8(b.into_raw())),
+        DynamicImage::ImageRgb8(b) => (ColorLayout::Rgb, Pixels::U8(b.into_raw())),
+        DynamicImage::ImageRgba8(b) => (ColorLayout::Rgba, Pixels::U8(b.into_raw())),
+        DynamicImage::ImageLuma16(b) => (ColorLayout::Gray, Pixels::U16(b.into_raw())),
+        DynamicImage::ImageLumaA16(b) => (ColorLayout::GrayAlpha, Pixels::U16(b.into_raw())),
+        DynamicImage::ImageRgb16(b) => (ColorLayout::Rgb, Pixels::U16(b.into_raw())),
+        DynamicImage::ImageRgba16(b) => (ColorLayout::Rgba, Pixels::U16(b.into_raw())),
+        other if other.color().has_alpha() => {
+            (ColorLayout::Rgba, Pixels::U16(other.to_rgba16().into_raw()))
+        }
+        other => (ColorLayout::Rgb, Pixels::U16(other.to_rgb16().into_raw())),
+    };
+    Image::new(w, h, layout, pixels).expect("decoder buffers match their size")
+}
+
+fn to_dynamic(img: &Image) -> DynamicImage {
+    use image::{ImageBuffer, Luma, LumaA, Rgb, Rgba};
+    let (w, h) = (img.width(), img.height());
+    macro_rules! buf {
+        ($px:ident, $v:expr, $variant:ident) => {
+            DynamicImage::$variant(
+                ImageBuffer::<$px<_>, _>::from_raw(w, h, $v.clone()).expect("sizes checked"),
+            )
+        };
+    }
+    match (img.layout(), img.pixels()) {
+        (ColorLayout::Gray, Pixels::U8(v)) => buf!(Luma, v, ImageLuma8),
+        (ColorLayout::GrayAlpha, Pixels::U8(v)) => buf!(LumaA, v, ImageLumaA8),
+        (ColorLayout::Rgb, Pixels::U8(v)) => buf!(Rgb, v, ImageRgb8),
+        (ColorLayout::Rgba, Pixels::U8(v)) => buf!(Rgba, v, ImageRgba8),
+        (ColorLayout::Gray, Pixels::U16(v)) => buf!(Luma, v, ImageLuma16),
+        (ColorLayout::GrayAlpha, Pixels::U16(v)) => buf!(LumaA, v, ImageLumaA16),
+        (ColorLayout::Rgb, Pixels::U16(v)) => buf!(Rgb, v, ImageRgb16),
+        (ColorLayout::Rgba, Pixels::U16(v)) => buf!(Rgba, v, ImageRgba16),
+    }
+}
+
+fn format_for(path: &Path) -> Result<ImageFormat> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    Ok(match ext.as_str() {
+        "png" => ImageFormat::Png,
+        "jpg" | "jpeg" => ImageFormat::Jpeg,
+        "tif" | "tiff" => ImageFormat::Tiff,
+        "webp" => ImageFormat::WebP,
+        _ => {
+            return Err(Error::Encode {
+                path: path.to_owned(),
+                message: format!(
+                    "unknown output extension \"{ext}\": expected one of {}",
+                    WRITABLE.join(", ")
+                ),
+            });
+        }
+    })
+}
+
+/// Write an image atomically, in the format its extension names. Returns
+/// notes on what the format could not hold (alpha, 16 bits), for the user.
+pub fn write_image(path: &Path, img: &Image) -> Result<Vec<String>> {
+    let format = format_for(path)?;
+    let mut notes = Vec::new();
+    let mut d = to_dynamic(img);
+    match format {
+        ImageFormat::Jpeg => {
+            if img.layout().has_alpha() {
+                notes.push("JPEG has no alpha channel: alpha dropped".to_owned());
+            }
+            if img.bit_depth() == 16 {
+                notes.push("JPEG holds 8 bits per sample: reduced from 16".to_owned());
+            }
+            d = if img.layout().is_color() {
+                DynamicImage::ImageRgb8(d.to_rgb8())
+            } else {
+                DynamicImage::ImageLuma8(d.to_luma8())
+            };
+        }
+        ImageFormat::WebP => {
+            if img.bit_depth() == 16 {
+                notes.push("WebP holds 8 bits per sample: reduced from 16".to_owned());
+            }
+            d = if img.layout().has_alpha() {
+                DynamicImage::ImageRgba8(d.to_rgba8())
+            } else {
+                DynamicImage::ImageRgb8(d.to_rgb8())
+            };
+        }
+        _ => {}
+    }
+    write_atomic(path, |w: &mut dyn Write| {
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        d.write_to(&mut cursor, format).map_err(|e| Error::Encode {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        w.write_all(cursor.get_ref())
+            .map_err(|e| Error::io(path, e))
+    })?;
+    Ok(notes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ramp16(layout: ColorLayout) -> Image {
+        let n = 5 * 3 * layout.channels();
+        let v: Vec<u16> = (0..n).map(|i| (i as u16).wrapping_mul(2999)).collect();
+        Image::new(5, 3, layout, Pixels::U16(v)).unwrap()
+    }
+
+    #[test]
+    fn png_and_tiff_keep_16_bit_and_alpha() {
+        let dir = tempfile::tempdir().unwrap();
+        for ext in ["png", "tiff"] {
+            for layout in [ColorLayout::Rgba, ColorLayout::Rgb, ColorLayout::Gray] {
+                let img = ramp16(layout);
+                let p = dir.path().join(format!("a.{ext}"));
+                assert!(write_image(&p, &img).unwrap().is_empty());
+                assert_eq!(read_image(&p).unwrap(), img, "{ext} {layout:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn jpeg_reports_what_it_drops() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.jpg");
+        let notes = write_image(&p, &ramp16(ColorLayout::Rgba)).unwrap();
+        assert_eq!(notes.len(), 2);
+        let back = read_image(&p).unwrap();
+        assert_eq!((back.layout(), back.bit_depth()), (ColorLayout::Rgb, 8));
+    }
+
+    #[test]
+    fn garbage_is_a_decode_error_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bad.png");
+        std::fs::write(&p, b"\x89PNG\r\n\x1a\nthis is not a png").unwrap();
+        let e = read_image(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("bad.png") && e.contains("cannot read image"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn absurd_dimensions_are_refused() {
+        // A valid PNG header claiming 100000 × 100000 pixels.
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bomb.png");
+        let mut png = Vec::new();
+        png.extend_from_slice(b"\x89PNG\r\n\x1a\n");
+        let mut ihdr = Vec::new();
+        ihdr.extend_from_slice(b"IHDR");
+        ihdr.extend_from_slice(&100_000u32.to_be_bytes());
+        ihdr.extend_from_slice(&100_000u32.to_be_bytes());
+        ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
+        png.extend_from_slice(&13u32.to_be_bytes());
+        png.extend_from_slice(&ihdr);
+        png.extend_from_slice(&crc32(&ihdr).to_be_bytes());
+        std::fs::write(&p, &png).unwrap();
+        let e = read_image(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("bomb.png") && e.to_lowercase().contains("limit"),
+            "{e}"
+        );
+    }
+
+    fn crc32(data: &[u8]) -> u32 {
+        let mut c = 0xFFFF_FFFFu32;
+        for &b in data {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+
+    #[test]
+    fn unknown_extension_lists_supported() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = write_image(&dir.path().join("x.bmp"), &ramp16(ColorLayout::Rgb))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("png, jpg"), "{e}");
+    }
+}

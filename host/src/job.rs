@@ -1,0 +1,238 @@
+//! One file through a plan (read, run, write), and many files in parallel.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use restyle_sdk::Document;
+
+use crate::curves_file::{read_curves, write_curves};
+use crate::error::{Error, Result};
+use crate::files::{ensure_parent, refuse_overwriting_inputs, same_file};
+use crate::imageio::{is_image_path, read_image, write_image};
+use crate::pipeline::Plan;
+use crate::registry::Registry;
+use crate::services::{Services, Verbosity};
+
+/// The files of one job.
+#[derive(Clone, Debug)]
+pub struct JobFiles {
+    /// Input image.
+    pub input: PathBuf,
+    /// Output image.
+    pub output: PathBuf,
+    /// Curves to load into the document.
+    pub curves: Option<PathBuf>,
+    /// Where to write the document's curves afterwards.
+    pub save_curves: Option<PathBuf>,
+}
+
+impl JobFiles {
+    /// Refuse any output that would overwrite an input, or each other.
+    pub fn check(&self) -> Result<()> {
+        let mut inputs: Vec<&Path> = vec![&self.input];
+        if let Some(c) = &self.curves {
+            inputs.push(c);
+        }
+        refuse_overwriting_inputs(&self.output, &inputs)?;
+        if let Some(s) = &self.save_curves {
+            refuse_overwriting_inputs(s, &inputs)?;
+            if same_file(s, &self.output) {
+                return Err(Error::Usage(format!(
+                    "{}: the curves output and the image output are the same file",
+                    s.display()
+                )));
+            }
+        }
+        if !is_image_path(&self.output) {
+            return Err(Error::Encode {
+                path: self.output.clone(),
+                message: format!(
+                    "unknown output extension: expected one of {}",
+                    crate::imageio::WRITABLE.join(", ")
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Read, run the plan, write. Nothing is written unless every step worked.
+pub fn run_job(
+    plan: &Plan,
+    registry: &Registry,
+    files: &JobFiles,
+    verbosity: Verbosity,
+    make_services: &dyn Fn(&str) -> Services,
+) -> Result<Document> {
+    files.check()?;
+    let image = read_image(&files.input)?;
+    let mut doc = Document::new(image);
+    if let Some(c) = &files.curves {
+        doc = doc.with_curves_file(read_curves(c)?);
+    }
+    let label = files
+        .input
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let doc = plan.run(registry, doc, &label, make_services)?;
+    ensure_parent(&files.output)?;
+    let notes = write_image(&files.output, &doc.image)?;
+    let services = Services::new(&label, verbosity);
+    for n in notes {
+        services.print(1, &format!("{}: {n}", files.output.display()));
+    }
+    if let Some(s) = &files.save_curves {
+        ensure_parent(s)?;
+        write_curves(s, &doc.curves_file())?;
+    }
+    Ok(doc)
+}
+
+/// Options of a batch run.
+#[derive(Clone, Debug)]
+pub struct BatchOptions {
+    /// Output folder: each result is `OUTDIR/<input file name>`.
+    pub out_dir: PathBuf,
+    /// Read curves from `DIR/<input stem>.curves.json`.
+    pub curves_dir: Option<PathBuf>,
+    /// Write `OUTDIR/<input stem>.curves.json` for each result.
+    pub save_curves: bool,
+    /// Worker threads (0 = one per core).
+    pub jobs: usize,
+    /// What to print.
+    pub verbosity: Verbosity,
+}
+
+/// What a batch did.
+#[derive(Debug, Default)]
+pub struct BatchReport {
+    /// Inputs that were processed.
+    pub done: Vec<PathBuf>,
+    /// Inputs that failed, with the reason.
+    pub failed: Vec<(PathBuf, String)>,
+}
+
+/// Expand folders into the images they hold (sorted, not recursive).
+pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let rd = std::fs::read_dir(p).map_err(|e| Error::io(p, e))?;
+            let mut files: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|f| f.is_file() && is_image_path(f))
+                .collect();
+            files.sort();
+            out.extend(files);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
+fn batch_files(input: &Path, opts: &BatchOptions) -> JobFiles {
+    let name = input.file_name().unwrap_or_default();
+    let stem = input
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    JobFiles {
+        input: input.to_owned(),
+        output: opts.out_dir.join(name),
+        curves: opts
+            .curves_dir
+            .as_ref()
+            .map(|d| d.join(format!("{stem}.curves.json"))),
+        save_curves: opts
+            .save_curves
+            .then(|| opts.out_dir.join(format!("{stem}.curves.json"))),
+    }
+}
+
+/// Run a plan over many inputs in parallel. One file's failure (even a
+/// plugin panic) is reported and the others carry on.
+pub fn run_batch(
+    plan: &Plan,
+    registry: &Registry,
+    inputs: &[PathBuf],
+    opts: &BatchOptions,
+) -> Result<BatchReport> {
+    let inputs = expand_inputs(inputs)?;
+    if inputs.is_empty() {
+        return Err(Error::Usage("batch: no input images found".to_owned()));
+    }
+    // Two inputs with one file name would write the same output.
+    let mut names = std::collections::HashMap::new();
+    for i in &inputs {
+        if let Some(prev) = names.insert(i.file_name().unwrap_or_default().to_owned(), i) {
+            return Err(Error::Usage(format!(
+                "batch: {} and {} would both be written to {}",
+                prev.display(),
+                i.display(),
+                opts.out_dir
+                    .join(i.file_name().unwrap_or_default())
+                    .display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(&opts.out_dir).map_err(|e| Error::io(&opts.out_dir, e))?;
+
+    let bar = if std::io::stderr().is_terminal() && opts.verbosity > Verbosity::Quiet {
+        let b = ProgressBar::new(inputs.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} {elapsed_precise} {msg}")
+                .expect("valid template"),
+        );
+        b.enable_steady_tick(Duration::from_millis(200));
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs)
+        .build()
+        .map_err(|e| Error::Usage(format!("cannot start worker threads: {e}")))?;
+    let verbosity = opts.verbosity;
+    let results: Vec<(PathBuf, std::result::Result<(), String>)> = pool.install(|| {
+        inputs
+            .par_iter()
+            .map(|input| {
+                let files = batch_files(input, opts);
+                let bar_for_logs = bar.clone();
+                let make = move |label: &str| {
+                    Services::new(label, verbosity).with_bar(bar_for_logs.clone())
+                };
+                // A bug in the host must not end the other files either.
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run_job(plan, registry, &files, verbosity, &make)
+                }));
+                let r = match r {
+                    Ok(Ok(_)) => Ok(()),
+                    Ok(Err(e)) => Err(e.to_string()),
+                    Err(_) => Err("internal error (panic) while processing".to_owned()),
+                };
+                if let Err(e) = &r {
+                    bar.suspend(|| eprintln!("restyle: failed: {}: {e}", input.display()));
+                }
+                bar.inc(1);
+                (input.clone(), r)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut report = BatchReport::default();
+    for (p, r) in results {
+        match r {
+            Ok(()) => report.done.push(p),
+            Err(e) => report.failed.push((p, e)),
+        }
+    }
+    Ok(report)
+}

@@ -1,0 +1,34 @@
+//! # restyle-host
+//!
+//! The Restyle host: finds and loads plugins through the stable ABI of
+//! `restyle-sdk`, reads images and curves files, runs filter chains, and
+//! offers all of it as the `restyle` command line.
+//!
+//! ## How the parts fit
+//! - [`search_path`] says where plugins and templates are looked for;
+//!   [`registry`] loads the plugin libraries found there (refusing
+//!   incompatible ones with a reason) and dispatches filter calls, turning a
+//!   plugin's error or panic into an [`Error`].
+//! - [`imageio`] and [`curves_file`] read and write the document's two
+//!   halves; every write goes through [`files`] (atomic, never over an input).
+//! - [`pipeline`] checks `key=value` arguments and pipeline files against the
+//!   filters' descriptors into a [`pipeline::Plan`] before any work starts;
+//!   [`job`] runs a plan on one file or, in parallel, on many.
+//! - [`services`] are the progress, cancellation and log calls a filter
+//!   makes back into the host; [`help`] and [`templates`] produce listings;
+//!   [`cli`] ties it together.
+
+pub mod cli;
+pub mod curves_file;
+pub mod error;
+pub mod files;
+pub mod help;
+pub mod imageio;
+pub mod job;
+pub mod pipeline;
+pub mod registry;
+pub mod search_path;
+pub mod services;
+pub mod templates;
+
+pub use error::{Error, Result};

@@ -1,0 +1,5 @@
+//! The `restyle` executable: see `restyle --help`.
+
+fn main() {
+    std::process::exit(restyle_host::cli::main());
+}

@@ -1,0 +1,174 @@
+//! Pipelines: an ordered list of filter steps, checked against the filters'
+//! descriptors before any work starts.
+//!
+//! ```toml
+//! [[step]]
+//! filter = "overlay"
+//! line_width = 3.0
+//! ```
+
+use std::path::Path;
+
+use restyle_sdk::descriptor::GivenValue;
+use restyle_sdk::{Document, Params};
+use serde_json::Value;
+
+use crate::error::{Error, Result};
+use crate::registry::Registry;
+use crate::services::{Services, Verbosity};
+
+/// One checked step.
+#[derive(Clone, Debug)]
+pub struct Step {
+    /// Filter id.
+    pub filter: String,
+    /// Every parameter, checked and defaulted.
+    pub params: Params,
+}
+
+/// A checked pipeline, ready to run on any number of documents.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The steps in order.
+    pub steps: Vec<Step>,
+}
+
+/// Keys allowed at the top of a pipeline file besides `step`.
+const TOP_LEVEL: &[&str] = &["step", "name", "description"];
+
+/// Parse `key=value` arguments of `restyle apply` against a filter.
+pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result<Plan> {
+    let (_, desc) = registry.find(filter)?;
+    let mut given = Vec::new();
+    for a in args {
+        let (k, v) = a.split_once('=').ok_or_else(|| {
+            Error::Param(format!(
+                "expected a parameter as key=value, found \"{a}\"\n{}",
+                desc.valid_keys()
+            ))
+        })?;
+        given.push((k.trim(), GivenValue::Text(v)));
+    }
+    let params = desc
+        .resolve(given)
+        .map_err(|e| Error::Param(format!("filter \"{filter}\": {e}")))?;
+    Ok(Plan {
+        steps: vec![Step {
+            filter: filter.to_owned(),
+            params,
+        }],
+    })
+}
+
+fn toml_to_json(v: &toml::Value) -> Option<Value> {
+    Some(match v {
+        toml::Value::String(s) => Value::from(s.as_str()),
+        toml::Value::Integer(i) => Value::from(*i),
+        toml::Value::Float(f) => Value::from(*f),
+        toml::Value::Boolean(b) => Value::from(*b),
+        _ => return None,
+    })
+}
+
+/// Read a pipeline file and check every step against the loaded filters.
+pub fn read_pipeline(path: &Path, registry: &Registry) -> Result<Plan> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_pipeline(&text, registry).map_err(|message| Error::Pipeline {
+        path: path.to_owned(),
+        message,
+    })
+}
+
+/// Check pipeline text; errors name the step number (from 1) and the key.
+pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Plan, String> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+    for key in table.keys() {
+        if !TOP_LEVEL.contains(&key.as_str()) {
+            return Err(format!(
+                "unknown top-level key \"{key}\": expected [[step]] tables (and optional name, description)"
+            ));
+        }
+    }
+    let steps = match table.get("step") {
+        None => return Err("no steps: add at least one [[step]] with a filter".to_owned()),
+        Some(toml::Value::Array(a)) => a,
+        Some(_) => return Err("\"step\" must be written as [[step]] tables".to_owned()),
+    };
+    if steps.is_empty() {
+        return Err("no steps: add at least one [[step]] with a filter".to_owned());
+    }
+    let mut plan = Plan { steps: Vec::new() };
+    for (i, step) in steps.iter().enumerate() {
+        let n = i + 1;
+        let t = step
+            .as_table()
+            .ok_or_else(|| format!("step {n}: expected a table of filter and parameters"))?;
+        let filter = match t.get("filter") {
+            Some(toml::Value::String(s)) => s.as_str(),
+            Some(_) => return Err(format!("step {n}: key \"filter\" must be a string")),
+            None => return Err(format!("step {n}: missing key \"filter\"")),
+        };
+        let (_, desc) = registry
+            .find(filter)
+            .map_err(|e| format!("step {n}: {e}"))?;
+        let mut values = Vec::new();
+        for (k, v) in t.iter().filter(|(k, _)| k.as_str() != "filter") {
+            let json = toml_to_json(v).ok_or_else(|| {
+                format!("step {n} ({filter}), key \"{k}\": expected a number, bool or string")
+            })?;
+            values.push((k.as_str(), json));
+        }
+        let params = desc
+            .resolve(values.iter().map(|(k, v)| (*k, GivenValue::Json(v))))
+            .map_err(|e| format!("step {n} ({filter}), key \"{}\": {e}", e.key))?;
+        plan.steps.push(Step {
+            filter: filter.to_owned(),
+            params,
+        });
+    }
+    Ok(plan)
+}
+
+impl Plan {
+    /// Run every step in order on a document.
+    ///
+    /// `label` names the document in log lines; `make_services` builds the
+    /// services for each step (so the caller decides on progress display).
+    pub fn run(
+        &self,
+        registry: &Registry,
+        mut doc: Document,
+        label: &str,
+        make_services: &dyn Fn(&str) -> Services,
+    ) -> Result<Document> {
+        let many = self.steps.len() > 1;
+        for (i, step) in self.steps.iter().enumerate() {
+            let tag = if many {
+                format!("{label}: step {} ({})", i + 1, step.filter)
+            } else {
+                format!("{label}: {}", step.filter)
+            };
+            let services = make_services(&tag);
+            doc = registry
+                .apply(&step.filter, doc, &step.params, &services)
+                .map_err(|e| match e {
+                    Error::Filter {
+                        filter,
+                        plugin,
+                        message,
+                    } if many => Error::Filter {
+                        filter,
+                        plugin,
+                        message: format!("at step {}: {message}", i + 1),
+                    },
+                    other => other,
+                })?;
+        }
+        Ok(doc)
+    }
+}
+
+/// Services with no progress display.
+pub fn plain_services(verbosity: Verbosity) -> impl Fn(&str) -> Services {
+    move |label| Services::new(label, verbosity)
+}

@@ -1,0 +1,298 @@
+//! Loading plugin libraries and dispatching filter calls to them.
+//!
+//! Every library in the search path is opened; one that is not a Restyle
+//! plugin is skipped with a warning, one built for another ABI or sdk is
+//! refused with a message naming the file, the plugin and what mismatched.
+//! Libraries are never unloaded (abi_stable's rule), which is fine for a
+//! process that loads each once.
+
+use std::path::{Path, PathBuf};
+
+use abi_stable::library::{LibraryError, lib_header_from_path};
+use abi_stable::std_types::{RResult, RStr};
+use restyle_sdk::ffi::{self, FfiDocument, PluginModRef};
+use restyle_sdk::{Document, FilterDescriptor, Params};
+
+use crate::error::{Error, Result};
+use crate::search_path::{Kind, files_with_suffix, search_path};
+use crate::services::Services;
+
+/// A plugin library that loaded.
+pub struct LoadedPlugin {
+    /// Crate name the plugin reports.
+    pub name: String,
+    /// Its version.
+    pub version: String,
+    /// The library file.
+    pub path: PathBuf,
+    /// Its filters.
+    pub filters: Vec<FilterDescriptor>,
+    module: PluginModRef,
+}
+
+impl LoadedPlugin {
+    /// `name version (file)`, for messages.
+    pub fn display(&self) -> String {
+        format!("{} {}, {}", self.name, self.version, self.path.display())
+    }
+}
+
+/// A library that was found but not used, and why.
+#[derive(Clone, Debug)]
+pub struct Rejected {
+    /// The library file.
+    pub path: PathBuf,
+    /// The reason, for the user.
+    pub reason: String,
+    /// Refused (a plugin, but incompatible) rather than skipped (not a plugin).
+    pub is_plugin: bool,
+}
+
+/// All plugins found on the search path.
+pub struct Registry {
+    /// Folders searched, in order.
+    pub search_path: Vec<PathBuf>,
+    /// Plugins that loaded, in search order.
+    pub plugins: Vec<LoadedPlugin>,
+    /// Libraries refused or skipped.
+    pub rejected: Vec<Rejected>,
+    /// Other problems worth a warning (duplicate filter ids, ...).
+    pub warnings: Vec<String>,
+}
+
+fn plugin_name_from_file(path: &Path) -> String {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("?");
+    stem.strip_prefix(std::env::consts::DLL_PREFIX)
+        .unwrap_or(stem)
+        .to_owned()
+}
+
+fn describe_library_error(e: &LibraryError) -> (bool, String) {
+    match e {
+        LibraryError::OpenError { err, .. } => (false, format!("not a loadable library ({err})")),
+        LibraryError::GetSymbolError { .. } => (
+            false,
+            "not a Restyle plugin (it exports no abi_stable root module)".to_owned(),
+        ),
+        LibraryError::IncompatibleVersionNumber {
+            expected_version,
+            actual_version,
+            ..
+        } => (
+            true,
+            format!(
+                "built against restyle-sdk {actual_version}, this host uses {expected_version} \
+                 (a 0.x minor or a major version change is incompatible); rebuild the plugin"
+            ),
+        ),
+        LibraryError::AbiInstability(err) => (
+            true,
+            format!(
+                "its ABI layout does not match this host's restyle-sdk: {}; rebuild the plugin",
+                ffi::summarize_load_error(&err.to_string())
+            ),
+        ),
+        other => (
+            true,
+            format!(
+                "cannot be loaded: {}",
+                ffi::summarize_load_error(&other.to_string())
+            ),
+        ),
+    }
+}
+
+fn load_one(path: &Path) -> std::result::Result<LoadedPlugin, Rejected> {
+    let reject = |is_plugin: bool, reason: String| Rejected {
+        path: path.to_owned(),
+        reason,
+        is_plugin,
+    };
+    let header = lib_header_from_path(path).map_err(|e| {
+        let (p, r) = describe_library_error(&e);
+        reject(p, r)
+    })?;
+    let module = header.init_root_module::<PluginModRef>().map_err(|e| {
+        let (p, r) = describe_library_error(&e);
+        reject(
+            p,
+            format!("plugin \"{}\": {r}", plugin_name_from_file(path)),
+        )
+    })?;
+    let name = module.name().to_string();
+    let version = module.version().to_string();
+    let abi = module.abi_version();
+    if abi != ffi::ABI_VERSION {
+        return Err(reject(
+            true,
+            format!(
+                "plugin \"{name}\" {version} was built for Restyle ABI version {abi}, \
+                 this host speaks ABI version {}; rebuild it against this restyle-sdk",
+                ffi::ABI_VERSION
+            ),
+        ));
+    }
+    let json = match (module.describe())() {
+        RResult::ROk(s) => s,
+        RResult::RErr(e) => {
+            return Err(reject(
+                true,
+                format!("plugin \"{name}\" failed to describe its filters: {e}"),
+            ));
+        }
+    };
+    let filters: Vec<FilterDescriptor> = serde_json::from_str(&json).map_err(|e| {
+        reject(
+            true,
+            format!("plugin \"{name}\" sent descriptors this host cannot read: {e}"),
+        )
+    })?;
+    Ok(LoadedPlugin {
+        name,
+        version,
+        path: path.to_owned(),
+        filters,
+        module,
+    })
+}
+
+impl Registry {
+    /// Load every plugin on the standard search path.
+    pub fn discover() -> Self {
+        Self::load_from(search_path(Kind::Plugins))
+    }
+
+    /// Load every plugin library in these folders (in order).
+    pub fn load_from(dirs: Vec<PathBuf>) -> Self {
+        let suffix = std::env::consts::DLL_SUFFIX;
+        let mut reg = Registry {
+            search_path: dirs.clone(),
+            plugins: Vec::new(),
+            rejected: Vec::new(),
+            warnings: Vec::new(),
+        };
+        let mut seen_files = Vec::new();
+        for dir in &dirs {
+            for path in files_with_suffix(dir, suffix) {
+                let canon = path.canonicalize().unwrap_or_else(|_| path.clone());
+                if seen_files.contains(&canon) {
+                    continue;
+                }
+                seen_files.push(canon);
+                match load_one(&path) {
+                    Ok(p) => reg.add(p),
+                    Err(r) => reg.rejected.push(r),
+                }
+            }
+        }
+        reg
+    }
+
+    fn add(&mut self, p: LoadedPlugin) {
+        for f in &p.filters {
+            if let Some((other, _)) = self.lookup(&f.id) {
+                self.warnings.push(format!(
+                    "filter \"{}\" of {} is hidden by the one of {}",
+                    f.id,
+                    p.display(),
+                    other.display()
+                ));
+            }
+        }
+        self.plugins.push(p);
+    }
+
+    fn lookup(&self, id: &str) -> Option<(&LoadedPlugin, &FilterDescriptor)> {
+        self.plugins
+            .iter()
+            .find_map(|p| p.filters.iter().find(|f| f.id == id).map(|f| (p, f)))
+    }
+
+    /// Ids of all filters, in search order.
+    pub fn filter_ids(&self) -> Vec<&str> {
+        let mut ids: Vec<&str> = Vec::new();
+        for f in self.plugins.iter().flat_map(|p| &p.filters) {
+            if !ids.contains(&f.id.as_str()) {
+                ids.push(&f.id);
+            }
+        }
+        ids
+    }
+
+    /// Every warning the user should see: rejected libraries and clashes.
+    pub fn all_warnings(&self) -> Vec<String> {
+        let mut w: Vec<String> = self
+            .rejected
+            .iter()
+            .map(|r| {
+                let verb = if r.is_plugin { "refused" } else { "skipped" };
+                format!("{verb} {}: {}", r.path.display(), r.reason)
+            })
+            .collect();
+        w.extend(self.warnings.iter().cloned());
+        w
+    }
+
+    /// The descriptor of a filter, or an error listing what is available.
+    pub fn find(&self, id: &str) -> Result<(&LoadedPlugin, &FilterDescriptor)> {
+        self.lookup(id).ok_or_else(|| {
+            let ids = self.filter_ids();
+            let mut msg = format!("unknown filter \"{id}\"");
+            if ids.is_empty() {
+                msg.push_str("; no plugins were found");
+            } else {
+                msg.push_str(&format!("; available filters: {}", ids.join(", ")));
+            }
+            let refused: Vec<String> = self
+                .rejected
+                .iter()
+                .filter(|r| r.is_plugin)
+                .map(|r| format!("\n  refused {}: {}", r.path.display(), r.reason))
+                .collect();
+            if !refused.is_empty() {
+                msg.push_str("\nplugins that could not be used:");
+                msg.push_str(&refused.concat());
+            }
+            let dirs: Vec<String> = self
+                .search_path
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect();
+            msg.push_str(&format!(
+                "\nsearched (set RESTYLE_PLUGIN_PATH to add folders): {}",
+                dirs.join(", ")
+            ));
+            Error::UnknownFilter(msg)
+        })
+    }
+
+    /// Run a filter on a document. The plugin's errors and panics come back
+    /// as [`Error::Filter`]; the host carries on.
+    pub fn apply(
+        &self,
+        id: &str,
+        doc: Document,
+        params: &Params,
+        services: &Services,
+    ) -> Result<Document> {
+        let (plugin, _) = self.find(id)?;
+        let fail = |message: String| Error::Filter {
+            filter: id.to_owned(),
+            plugin: plugin.display(),
+            message,
+        };
+        let params_json = serde_json::to_string(params).expect("params serialise");
+        let host = ffi::host_ref(services);
+        let result = (plugin.module.apply())(
+            RStr::from_str(id),
+            FfiDocument::from(doc),
+            RStr::from_str(&params_json),
+            host,
+        );
+        match result {
+            RResult::ROk(out) => Document::try_from(out)
+                .map_err(|e| fail(format!("it returned an invalid document: {e}"))),
+            RResult::RErr(e) => Err(fail(e.into_string())),
+        }
+    }
+}

@@ -1,0 +1,200 @@
+//! Labelled curves and the curves file (`--curves`, `--save-curves`).
+//!
+//! The JSON shape is the interchange format of DESIGN.md. Fields this version
+//! does not know are kept in `extra` maps and written back out, so a newer
+//! tool's data survives a round trip through an older one.
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use crate::geometry::{BezierChain, ChainError};
+
+/// One labelled curve: where it is (`source`) and where the user wants it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Curve {
+    /// Stable identifier, unique within a document.
+    pub id: String,
+    /// Semantic label from a template (`roof_line`, ...); may be empty.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub label: String,
+    /// The curve where it is in the image now.
+    pub source: BezierChain,
+    /// Where it should go; `None` means unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<BezierChain>,
+    /// Pinned: the warp keeps it where it is.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub fixed: bool,
+    /// Fields this version does not know, passed on unchanged.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl Curve {
+    /// A curve with a source shape only.
+    pub fn new(id: impl Into<String>, source: BezierChain) -> Self {
+        Self {
+            id: id.into(),
+            label: String::new(),
+            source,
+            target: None,
+            fixed: false,
+            extra: Map::new(),
+        }
+    }
+
+    /// The target shape, or the source when the curve is unchanged.
+    pub fn target_or_source(&self) -> &BezierChain {
+        self.target.as_ref().unwrap_or(&self.source)
+    }
+
+    /// Check both shapes; the error names this curve.
+    pub fn validate(&self) -> Result<(), CurveError> {
+        self.source
+            .validate()
+            .map_err(|e| CurveError::new(&self.id, "source", e))?;
+        if let Some(t) = &self.target {
+            t.validate()
+                .map_err(|e| CurveError::new(&self.id, "target", e))?;
+        }
+        Ok(())
+    }
+}
+
+/// A curve whose shape is not a valid chain.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("curve \"{id}\", field \"{field}\": {problem}")]
+pub struct CurveError {
+    /// The curve's id.
+    pub id: String,
+    /// `source` or `target`.
+    pub field: &'static str,
+    /// What is wrong.
+    pub problem: ChainError,
+}
+
+impl CurveError {
+    fn new(id: &str, field: &'static str, problem: ChainError) -> Self {
+        Self {
+            id: id.to_owned(),
+            field,
+            problem,
+        }
+    }
+}
+
+/// Validate every curve and check ids are unique.
+pub fn validate_curves(curves: &[Curve]) -> Result<(), String> {
+    let mut seen = std::collections::HashSet::new();
+    for c in curves {
+        c.validate().map_err(|e| e.to_string())?;
+        if !seen.insert(c.id.as_str()) {
+            return Err(format!("curve id \"{}\" appears more than once", c.id));
+        }
+    }
+    Ok(())
+}
+
+/// The curves file: curves, filter reports in `meta`, and unknown fields.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CurvesFile {
+    /// The curves.
+    #[serde(default)]
+    pub curves: Vec<Curve>,
+    /// What filters report besides curves (`keypoints`, `wheels`, `folds`...).
+    #[serde(default, skip_serializing_if = "Map::is_empty")]
+    pub meta: Map<String, Value>,
+    /// Top-level fields this version does not know.
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+impl CurvesFile {
+    /// Parse and validate. Syntax errors carry line and column; shape errors
+    /// name the curve and field.
+    pub fn from_json(text: &str) -> Result<Self, String> {
+        let file: CurvesFile = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        validate_curves(&file.curves)?;
+        Ok(file)
+    }
+
+    /// Pretty JSON, ending in a newline.
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("curves always serialise");
+        s.push('\n');
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SAMPLE: &str = r#"{
+      "curves": [
+        { "id": "roof", "label": "roof_line",
+          "source": [[120.0, 80.5], [300.0, 40.0], [700.0, 38.0], [900.0, 90.0]],
+          "target": [[120.0, 80.5], [300.0, 20.0], [700.0, 20.0], [900.0, 90.0]],
+          "fixed": false, "stroke_hint": {"w": 3} }
+      ],
+      "meta": {"template": "org.restyle.car-side"},
+      "generator": "future-tool 9.0"
+    }"#;
+
+    #[test]
+    fn round_trip_keeps_unknown_fields() {
+        let f = CurvesFile::from_json(SAMPLE).unwrap();
+        assert_eq!(f.curves[0].extra["stroke_hint"]["w"], 3);
+        assert_eq!(f.extra["generator"], "future-tool 9.0");
+        let again = CurvesFile::from_json(&f.to_json()).unwrap();
+        assert_eq!(again, f);
+    }
+
+    #[test]
+    fn syntax_error_has_line_and_column() {
+        let err = CurvesFile::from_json("{\n \"curves\": [ {\"id\": \"a\", ").unwrap_err();
+        assert!(err.contains("line 2"), "{err}");
+        assert!(err.contains("column"), "{err}");
+    }
+
+    #[test]
+    fn bad_point_count_names_curve() {
+        let err =
+            CurvesFile::from_json(r#"{"curves":[{"id":"belt","source":[[0,0],[1,1],[2,2]]}]}"#)
+                .unwrap_err();
+        assert!(err.contains("\"belt\"") && err.contains("3n + 1"), "{err}");
+    }
+
+    #[test]
+    fn overflowing_number_has_position() {
+        let err = CurvesFile::from_json(
+            r#"{"curves":[{"id":"arch","source":[[0,0],[1e999,1],[2,2],[3,3]]}]}"#,
+        )
+        .unwrap_err();
+        assert!(err.contains("line 1 column"), "{err}");
+    }
+
+    #[test]
+    fn non_finite_target_names_curve() {
+        // JSON has no NaN; plugins can still produce one.
+        let mut f = CurvesFile::from_json(
+            r#"{"curves":[{"id":"arch","source":[[0,0],[1,1],[2,2],[3,3]]}]}"#,
+        )
+        .unwrap();
+        let mut t = f.curves[0].source.clone();
+        t.points_mut()[1].x = f64::NAN;
+        f.curves[0].target = Some(t);
+        let err = validate_curves(&f.curves).unwrap_err();
+        assert!(
+            err.contains("\"arch\"") && err.contains("target") && err.contains("not finite"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn duplicate_ids_refused() {
+        let c = r#"{"id":"a","source":[[0,0],[1,1],[2,2],[3,3]]}"#;
+        let err = CurvesFile::from_json(&format!(r#"{{"curves":[{c},{c}]}}"#)).unwrap_err();
+        assert!(err.contains("more than once"), "{err}");
+    }
+}
