@@ -1,0 +1,333 @@
+//! `restyle apply`: the overlay filter end to end, parameters, bad input.
+
+use restyle_tests::*;
+
+fn pixel16(img: &image::DynamicImage, x: u32, y: u32) -> [u16; 4] {
+    img.as_rgba16().expect("16-bit RGBA").get_pixel(x, y).0
+}
+
+#[test]
+fn overlay_on_8_bit_png_changes_curve_pixels_only() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out) = (
+        d.path().join("in.png"),
+        d.path().join("c.json"),
+        d.path().join("out.png"),
+    );
+    write_rgb8(&input, [200, 200, 200]);
+    std::fs::write(&curves, CURVES).unwrap();
+    let r = run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("-o")
+        .arg(&out)
+        .arg("control_polygon=false"));
+    r.expect_code(0);
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (120, 80));
+    let rgb = img.as_rgb8().expect("still 8-bit RGB");
+    let on_source = rgb.get_pixel(60, 40).0;
+    assert!(
+        on_source[2] > on_source[0] + 60,
+        "blue source stroke: {on_source:?}"
+    );
+    let on_target = rgb.get_pixel(60, 25).0;
+    assert!(
+        on_target[1] > on_target[2] + 60,
+        "green target stroke: {on_target:?}"
+    );
+    assert_eq!(
+        rgb.get_pixel(5, 75).0,
+        [200, 200, 200],
+        "far pixel untouched"
+    );
+    assert_eq!(
+        rgb.get_pixel(115, 5).0,
+        [200, 200, 200],
+        "far pixel untouched"
+    );
+}
+
+#[test]
+fn overlay_on_16_bit_rgba_keeps_depth_and_far_pixels_exactly() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out) = (
+        d.path().join("in16.png"),
+        d.path().join("c.json"),
+        d.path().join("out16.png"),
+    );
+    write_rgba16(&input);
+    std::fs::write(&curves, CURVES).unwrap();
+    let r = run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("-o")
+        .arg(&out));
+    r.expect_code(0);
+    let before = image::open(&input).unwrap();
+    let after = image::open(&out).unwrap();
+    assert_eq!(after.color(), image::ColorType::Rgba16);
+    assert_eq!((after.width(), after.height()), (120, 80));
+    assert_ne!(pixel16(&after, 60, 40), pixel16(&before, 60, 40));
+    for (x, y) in [(2, 2), (117, 77), (60, 70), (5, 40)] {
+        assert_eq!(
+            pixel16(&after, x, y),
+            pixel16(&before, x, y),
+            "pixel {x},{y}"
+        );
+    }
+}
+
+#[test]
+fn save_curves_round_trips_unknown_fields() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out, saved) = (
+        d.path().join("in.png"),
+        d.path().join("c.json"),
+        d.path().join("out.png"),
+        d.path().join("saved.json"),
+    );
+    write_rgb8(&input, [0, 0, 0]);
+    std::fs::write(&curves, CURVES).unwrap();
+    run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("--save-curves")
+        .arg(&saved)
+        .arg("-o")
+        .arg(&out))
+    .expect_code(0);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
+    assert_eq!(v["generator"], "test");
+    assert_eq!(v["curves"][0]["from_the_future"]["keep"], true);
+    assert_eq!(v["curves"][0]["label"], "belt_line");
+}
+
+#[test]
+fn filter_help_is_generated_from_the_descriptor() {
+    let home = tempfile::tempdir().unwrap();
+    let r = run(restyle(home.path(), &[]).args(["apply", "overlay", "--help"]));
+    r.expect_code(0);
+    assert!(r.stdout.contains("line_width=<number>"), "{}", r.stdout);
+    assert!(
+        r.stdout.contains("range 0 to 100 px, default 0"),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains("target: Target only"), "{}", r.stdout);
+}
+
+#[test]
+fn unknown_key_and_out_of_range_list_the_valid_keys() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("in.png");
+    write_rgb8(&input, [1, 2, 3]);
+    let out = d.path().join("out.png");
+    for (arg, expect) in [
+        ("widht=3", "unknown parameter \"widht\""),
+        (
+            "line_width=500",
+            "500 is out of range: expected 0 to 100 px",
+        ),
+        ("show=all", "expected one of both | source | target"),
+    ] {
+        let r = run(restyle(home.path(), &[])
+            .arg("apply")
+            .arg("overlay")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .arg(arg));
+        assert_eq!(r.code, 2, "{arg}: {}", r.stderr);
+        assert!(r.stderr.contains(expect), "{arg}: {}", r.stderr);
+        assert!(
+            r.stderr
+                .contains("line_width (float 0 to 100 px, default 0)"),
+            "{}",
+            r.stderr
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn corrupt_image_fails_naming_the_file_and_writes_nothing() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("broken.png");
+    std::fs::write(&input, b"\x89PNG\r\n\x1a\n\0\0\0\rIHDRgarbage").unwrap();
+    let out = d.path().join("out.png");
+    let r = run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out));
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("broken.png") && r.stderr.contains("cannot read image"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(listing(d.path()), ["broken.png"]);
+}
+
+#[test]
+fn truncated_curves_file_fails_with_position_and_writes_nothing() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out) = (
+        d.path().join("in.png"),
+        d.path().join("cut.json"),
+        d.path().join("out.png"),
+    );
+    write_rgb8(&input, [9, 9, 9]);
+    std::fs::write(&curves, &CURVES[..CURVES.len() / 2]).unwrap();
+    let r = run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("-o")
+        .arg(&out));
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("cut.json") && r.stderr.contains("line"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn bad_control_point_count_names_the_curve() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out) = (
+        d.path().join("in.png"),
+        d.path().join("c.json"),
+        d.path().join("out.png"),
+    );
+    write_rgb8(&input, [9, 9, 9]);
+    std::fs::write(
+        &curves,
+        r#"{"curves":[{"id":"roof","source":[[0,0],[1,1],[2,2],[3,3],[4,4]]}]}"#,
+    )
+    .unwrap();
+    let r = run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("-o")
+        .arg(&out));
+    assert_eq!(r.code, 1);
+    assert!(
+        r.stderr.contains("curve \"roof\"") && r.stderr.contains("3n + 1"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn output_over_input_is_refused() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("in.png");
+    write_rgb8(&input, [50, 60, 70]);
+    let before = std::fs::read(&input).unwrap();
+    let same = d.path().join(".").join("in.png");
+    let r = run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(&input)
+        .arg("-o")
+        .arg(&same));
+    assert_ne!(r.code, 0);
+    assert!(r.stderr.contains("over an input"), "{}", r.stderr);
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+}
+
+#[test]
+fn panicking_filter_is_an_error_not_a_crash() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("in.png");
+    write_rgb8(&input, [0, 0, 0]);
+    let out = d.path().join("out.png");
+    let r = run(restyle(home.path(), &[&fixture_plugins()])
+        .args(["apply", "test.panic"])
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("always=true"));
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("filter \"test.panic\""), "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("plugin panicked: test.panic was asked to panic"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn plugin_guide_example_loads_and_runs() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("in.png");
+    write_rgb8(&input, [10, 100, 250]);
+    let out = d.path().join("inv.png");
+    run(restyle(home.path(), &[&fixture_plugins()])
+        .args(["apply", "acme.invert"])
+        .arg(&input)
+        .arg("-o")
+        .arg(&out))
+    .expect_code(0);
+    let img = image::open(&out).unwrap();
+    assert_eq!(img.as_rgb8().unwrap().get_pixel(3, 3).0, [245, 155, 5]);
+}
+
+#[test]
+fn bundled_sample_overlay() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let samples = repo_root().join("docs/samples");
+    let out = d.path().join("skoda.png");
+    run(restyle(home.path(), &[])
+        .arg("apply")
+        .arg("overlay")
+        .arg(samples.join("skoda-hatchback-side.png"))
+        .arg("--curves")
+        .arg(samples.join("skoda-hatchback-side.curves.json"))
+        .arg("-o")
+        .arg(&out))
+    .expect_code(0);
+    let a = image::open(samples.join("skoda-hatchback-side.png"))
+        .unwrap()
+        .to_rgb8();
+    let b = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let changed = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    // Strokes cover a few percent of the picture, not none and not all.
+    let frac = changed as f64 / (a.width() * a.height()) as f64;
+    assert!(frac > 0.002 && frac < 0.1, "changed fraction {frac}");
+}

@@ -1,0 +1,92 @@
+//! `restyle batch`: many files in parallel; one bad file never stops the rest.
+
+use restyle_tests::*;
+
+#[test]
+fn folder_with_a_corrupt_file_processes_the_others() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let inputs = d.path().join("in");
+    std::fs::create_dir(&inputs).unwrap();
+    for (i, c) in [[10u8, 20, 30], [40, 50, 60], [70, 80, 90]]
+        .iter()
+        .enumerate()
+    {
+        write_rgb8(&inputs.join(format!("good{i}.png")), *c);
+    }
+    std::fs::write(inputs.join("corrupt.png"), b"\x89PNG\r\n\x1a\nnope").unwrap();
+    let pipe = d.path().join("p.toml");
+    std::fs::write(&pipe, "[[step]]\nfilter = \"overlay\"\n").unwrap();
+    let out = d.path().join("out");
+    let r = run(restyle(home.path(), &[])
+        .arg("batch")
+        .arg(&pipe)
+        .arg(&inputs)
+        .arg("-o")
+        .arg(&out));
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("corrupt.png") && r.stderr.contains("cannot read image"),
+        "{}",
+        r.stderr
+    );
+    assert!(r.stderr.contains("3 done, 1 failed"), "{}", r.stderr);
+    assert_eq!(listing(&out), ["good0.png", "good1.png", "good2.png"]);
+}
+
+#[test]
+fn a_plugin_panic_fails_that_file_and_the_host_goes_on() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (white, black) = (d.path().join("white.png"), d.path().join("black.png"));
+    write_rgb8(&white, [255, 255, 255]);
+    write_rgb8(&black, [0, 0, 0]);
+    let pipe = d.path().join("p.toml");
+    std::fs::write(&pipe, "[[step]]\nfilter = \"test.panic\"\n").unwrap();
+    let out = d.path().join("out");
+    let r = run(restyle(home.path(), &[&fixture_plugins()])
+        .arg("batch")
+        .arg(&pipe)
+        .arg(&white)
+        .arg(&black)
+        .arg("-o")
+        .arg(&out)
+        .arg("-j")
+        .arg("1"));
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("white.png") && r.stderr.contains("plugin panicked"),
+        "{}",
+        r.stderr
+    );
+    assert!(r.stderr.contains("1 done, 1 failed"), "{}", r.stderr);
+    assert_eq!(listing(&out), ["black.png"]);
+}
+
+#[test]
+fn batch_with_curves_dir_and_saved_curves() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("car.png");
+    write_rgb8(&input, [128, 128, 128]);
+    let cdir = d.path().join("curves");
+    std::fs::create_dir(&cdir).unwrap();
+    std::fs::write(cdir.join("car.curves.json"), CURVES).unwrap();
+    let pipe = d.path().join("p.toml");
+    std::fs::write(&pipe, "[[step]]\nfilter = \"overlay\"\n").unwrap();
+    let out = d.path().join("out");
+    run(restyle(home.path(), &[])
+        .arg("batch")
+        .arg(&pipe)
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--curves-dir")
+        .arg(&cdir)
+        .arg("--save-curves"))
+    .expect_code(0);
+    assert_eq!(listing(&out), ["car.curves.json", "car.png"]);
+    let a = image::open(&input).unwrap().to_rgb8();
+    let b = image::open(out.join("car.png")).unwrap().to_rgb8();
+    assert_ne!(a, b, "curves were drawn");
+}

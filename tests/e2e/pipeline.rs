@@ -1,0 +1,109 @@
+//! `restyle run`: pipelines checked before work, steps chained in order.
+
+use restyle_tests::*;
+
+#[test]
+fn two_step_pipeline_runs_in_order() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out, pipe) = (
+        d.path().join("in.png"),
+        d.path().join("c.json"),
+        d.path().join("out.png"),
+        d.path().join("p.toml"),
+    );
+    write_rgb8(&input, [255, 255, 255]);
+    std::fs::write(&curves, CURVES).unwrap();
+    std::fs::write(
+        &pipe,
+        "[[step]]\nfilter = \"overlay\"\ncontrol_polygon = false\nline_width = 3\n\n\
+        [[step]]\nfilter = \"acme.invert\"\namount = 1.0\n",
+    )
+    .unwrap();
+    run(restyle(home.path(), &[&fixture_plugins()])
+        .arg("run")
+        .arg(&pipe)
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("-o")
+        .arg(&out))
+    .expect_code(0);
+    let img = image::open(&out).unwrap().to_rgb8();
+    // White inverted is black far from the curve; the blue stroke inverts to yellowish.
+    assert_eq!(img.get_pixel(5, 75).0, [0, 0, 0]);
+    let p = img.get_pixel(60, 40).0;
+    assert!(
+        p[0] > 150 && p[1] > 100 && p[2] < 80,
+        "inverted blue stroke: {p:?}"
+    );
+}
+
+#[test]
+fn unknown_key_names_step_key_and_file_before_any_work() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, out, pipe) = (
+        d.path().join("in.png"),
+        d.path().join("out.png"),
+        d.path().join("bad.toml"),
+    );
+    write_rgb8(&input, [1, 1, 1]);
+    std::fs::write(
+        &pipe,
+        "[[step]]\nfilter = \"overlay\"\n\n[[step]]\nfilter = \"overlay\"\nthickness = 2\n",
+    )
+    .unwrap();
+    let r = run(restyle(home.path(), &[])
+        .arg("run")
+        .arg(&pipe)
+        .arg(&input)
+        .arg("-o")
+        .arg(&out));
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("bad.toml"), "{}", r.stderr);
+    assert!(r.stderr.contains("step 2"), "{}", r.stderr);
+    assert!(r.stderr.contains("\"thickness\""), "{}", r.stderr);
+    assert!(r.stderr.contains("line_width (float"), "{}", r.stderr);
+    assert!(!out.exists());
+}
+
+#[test]
+fn wrong_type_unknown_filter_and_syntax_errors() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, out) = (d.path().join("in.png"), d.path().join("out.png"));
+    write_rgb8(&input, [1, 1, 1]);
+    for (text, expect) in [
+        (
+            "[[step]]\nfilter = \"overlay\"\nline_width = \"wide\"\n",
+            "step 1 (overlay), key \"line_width\"",
+        ),
+        (
+            "[[step]]\nfilter = \"sharpen\"\n",
+            "step 1: unknown filter \"sharpen\"",
+        ),
+        (
+            "[[step]]\nline_width = 2\n",
+            "step 1: missing key \"filter\"",
+        ),
+        ("[[step]\nfilter = \"overlay\"\n", "line 1"),
+        ("", "no steps"),
+    ] {
+        let pipe = d.path().join("p.toml");
+        std::fs::write(&pipe, text).unwrap();
+        let r = run(restyle(home.path(), &[])
+            .arg("run")
+            .arg(&pipe)
+            .arg(&input)
+            .arg("-o")
+            .arg(&out));
+        assert_eq!(r.code, 1, "{text}: {}", r.stderr);
+        assert!(
+            r.stderr.contains("p.toml") && r.stderr.contains(expect),
+            "{text}: {}",
+            r.stderr
+        );
+        assert!(!out.exists());
+    }
+}

@@ -1,0 +1,111 @@
+//! `restyle plugins` and `templates`: discovery, refusal and skipping.
+
+use restyle_tests::*;
+
+#[test]
+fn plugins_json_lists_overlay_with_its_parameters() {
+    let home = tempfile::tempdir().unwrap();
+    let r = run(restyle(home.path(), &[]).args(["plugins", "--json"]));
+    r.expect_code(0);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let overlay = v["plugins"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|p| p["filters"].as_array().unwrap())
+        .find(|f| f["id"] == "overlay")
+        .expect("overlay listed");
+    let keys: Vec<&str> = overlay["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["key"].as_str().unwrap())
+        .collect();
+    assert_eq!(keys, ["line_width", "show", "control_polygon", "opacity"]);
+    let width = &overlay["params"][0];
+    assert_eq!(width["type"], "float");
+    assert_eq!(width["max"], 100.0);
+    assert_eq!(width["unit"], "px");
+    assert_eq!(v["abi_version"], 1);
+}
+
+#[test]
+fn plugin_built_for_another_abi_is_refused_by_name() {
+    let home = tempfile::tempdir().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        fixture_lib("restyle-test-old-abi"),
+        dir.path().join("libold_one.so"),
+    )
+    .unwrap();
+    let r = run(restyle(home.path(), &[dir.path()]).arg("plugins"));
+    r.expect_code(0);
+    assert!(r.stderr.contains("refused"), "{}", r.stderr);
+    assert!(r.stderr.contains("libold_one.so"), "{}", r.stderr);
+    assert!(r.stderr.contains("restyle-test-old-abi"), "{}", r.stderr);
+    assert!(r.stderr.contains("ABI version 0"), "{}", r.stderr);
+    // The good plugins still load.
+    assert!(r.stdout.contains("overlay"), "{}", r.stdout);
+
+    // Asking for its filter says why it is not there.
+    let r =
+        run(restyle(home.path(), &[dir.path()])
+            .args(["apply", "test.old", "in.png", "-o", "out.png"]));
+    assert_ne!(r.code, 0);
+    assert!(
+        r.stderr.contains("unknown filter \"test.old\""),
+        "{}",
+        r.stderr
+    );
+    assert!(r.stderr.contains("libold_one.so"), "{}", r.stderr);
+}
+
+#[test]
+fn non_plugin_library_is_skipped_with_a_warning() {
+    let home = tempfile::tempdir().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("libjunk.so"), b"not a shared library").unwrap();
+    let r = run(restyle(home.path(), &[dir.path()]).args(["plugins", "--json"]));
+    r.expect_code(0);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let rejected = v["rejected"].as_array().unwrap();
+    assert_eq!(rejected.len(), 1);
+    assert!(
+        rejected[0]["path"]
+            .as_str()
+            .unwrap()
+            .ends_with("libjunk.so")
+    );
+    assert_eq!(rejected[0]["refused"], false);
+    let r = run(restyle(home.path(), &[dir.path()]).arg("plugins"));
+    assert!(
+        r.stderr.contains("skipped") && r.stderr.contains("libjunk.so"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn templates_are_listed_from_the_template_path() {
+    let home = tempfile::tempdir().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("bottle.json"),
+        r#"{"id":"com.acme.bottle","version":"2","kind":"bottle"}"#,
+    )
+    .unwrap();
+    let r = run(restyle(home.path(), &[])
+        .env("RESTYLE_TEMPLATE_PATH", dir.path())
+        .args(["templates", "--json"]));
+    r.expect_code(0);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(
+        v["templates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|t| t["id"] == "com.acme.bottle" && t["kind"] == "bottle"),
+        "{}",
+        r.stdout
+    );
+}
