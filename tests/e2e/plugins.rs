@@ -109,3 +109,18 @@ fn templates_are_listed_from_the_template_path() {
         r.stdout
     );
 }
+
+#[test]
+fn plugin_guide_shows_the_example_that_is_built() {
+    let guide = std::fs::read_to_string(repo_root().join("docs/plugin-guide.md")).unwrap();
+    let code = std::fs::read_to_string(repo_root().join("docs/plugin-example/src/lib.rs")).unwrap();
+    let start = guide
+        .find("```rust\nuse restyle_sdk")
+        .expect("example block")
+        + 8;
+    let block = &guide[start..start + guide[start..].find("```").unwrap()];
+    assert!(
+        code.contains(block.trim()),
+        "docs/plugin-guide.md's example differs from docs/plugin-example/src/lib.rs"
+    );
+}

@@ -1,0 +1,143 @@
+//! # restyle-warp
+//!
+//! The `warp` filter (paper §3): moves the document's pixels so every source
+//! curve lands on its target curve, while unchanged and fixed curves and the
+//! image border stay where they are. Afterwards each curve's `source`
+//! becomes its `target`, so a chain can warp again.
+//!
+//! ## How the parts fit
+//! 1. [`correspondence`] pairs each target-curve point with the source point
+//!    it comes from (normalised arc length; the paper's eq. 1 for
+//!    `solver=paper`).
+//! 2. [`mesh`] lays the irregular rectilinear grid over the output image,
+//!    with extra lines where curve points crowd.
+//! 3. [`solve`] finds the inverse map F: output → source at the grid nodes:
+//!    smooth (harmonic or bi-Laplacian) and passing through every pair, by
+//!    sparse Cholesky. [`paper`] is the paper's own scheme (node-snapped
+//!    constraints, banded LU), kept as the reference.
+//! 4. [`resample`] evaluates F per pixel and reads the source image there,
+//!    and counts fold-overs.
+//! 5. [`warp`] ties them together; [`WarpPlugin`] is the exported plugin.
+//!
+//! [`scene`] holds the synthetic scenes and metrics the tests and the
+//! benchmark (`cargo run --release -p restyle-warp --bin warp-bench`) share.
+
+pub mod correspondence;
+pub mod mesh;
+pub mod paper;
+pub mod resample;
+pub mod scene;
+pub mod solve;
+pub mod warp;
+
+#[cfg(test)]
+mod tests;
+
+use restyle_sdk::{Document, Error, FilterDescriptor, Host, ParamSpec, Params, Plugin};
+
+pub use warp::{Options, Report, Solver, warp_document};
+
+/// The `warp` descriptor.
+pub fn descriptor() -> FilterDescriptor {
+    FilterDescriptor::new(
+        "warp",
+        "Curve-driven warp",
+        "Moves the pixels so each source curve lands on its target curve (paper §3). Unchanged \
+         and fixed curves and the image border stay put; fixed curves around a region keep the \
+         deformation inside it. Afterwards each curve's source becomes its target. Fold-overs \
+         are counted in meta.folds. Use smoothness=biharmonic when a curve is dragged far and \
+         the harmonic map kinks or folds.",
+    )
+    .param(
+        ParamSpec::choice(
+            "solver",
+            "Solver",
+            "restyle",
+            &[
+                ("restyle", "Sub-pixel constraints, sparse Cholesky"),
+                (
+                    "paper",
+                    "The paper's scheme: node-snapped constraints, banded LU",
+                ),
+            ],
+        )
+        .doc("restyle is faster and more faithful; paper is the reference for comparisons."),
+    )
+    .param(
+        ParamSpec::choice(
+            "smoothness",
+            "Smoothness",
+            "harmonic",
+            &[
+                (
+                    "harmonic",
+                    "Harmonic (local; may kink across a moved curve)",
+                ),
+                (
+                    "biharmonic",
+                    "Bi-Laplacian (smooth across curves; reaches further)",
+                ),
+            ],
+        )
+        .doc("Energy the free mesh nodes minimise (solver=restyle only)."),
+    )
+    .param(
+        ParamSpec::float("mesh_step", "Mesh step", 4.0, 1.0, 64.0)
+            .unit("px")
+            .ui_range(2.0, 16.0)
+            .doc("Spacing r of the regular grid lines (the paper uses 4)."),
+    )
+    .param(
+        ParamSpec::choice(
+            "interpolation",
+            "Interpolation",
+            "bilinear",
+            &[
+                ("bilinear", "Bilinear"),
+                ("bicubic", "Bicubic (Catmull-Rom)"),
+            ],
+        )
+        .doc("How source pixels are read between samples."),
+    )
+    .param(
+        ParamSpec::float("arc_step", "Curve sampling step", 0.5, 0.05, 2.0)
+            .unit("px")
+            .doc("Arc length between constraint points along each target curve."),
+    )
+}
+
+/// The exported plugin.
+#[derive(Default)]
+pub struct WarpPlugin;
+
+impl Plugin for WarpPlugin {
+    fn filters(&self) -> Vec<FilterDescriptor> {
+        vec![descriptor()]
+    }
+
+    fn apply(
+        &self,
+        filter: &str,
+        doc: Document,
+        params: &Params,
+        host: &Host<'_>,
+    ) -> Result<Document, Error> {
+        if filter != "warp" {
+            return Err(format!("restyle-warp has no filter \"{filter}\"").into());
+        }
+        let opts = Options::from_params(params);
+        let (doc, report) = warp_document(doc, &opts, host)?;
+        if report.fold_cells > 0 {
+            host.warn(&format!(
+                "the map folds over in {} mesh cells (~{:.0} px); try smoothness=biharmonic or a smaller edit",
+                report.fold_cells, report.fold_pixels
+            ));
+        }
+        for w in &report.warnings {
+            host.warn(w);
+        }
+        Ok(doc)
+    }
+}
+
+restyle_sdk::export_plugin!(WarpPlugin);

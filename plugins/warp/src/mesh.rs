@@ -1,0 +1,156 @@
+//! The irregular rectilinear mesh (paper §3.2): a regular grid of step `r`
+//! over the image, with extra columns (rows) where many curve points share
+//! an x (y) value, so near-vertical (near-horizontal) curves run along grid
+//! lines instead of across cells.
+
+/// Grid lines: node (i, j) is at (xs\[i\], ys\[j\]); both include 0 and the
+/// image size, so the border is made of nodes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// Column positions, increasing.
+    pub xs: Vec<f64>,
+    /// Row positions, increasing.
+    pub ys: Vec<f64>,
+}
+
+/// How many curve points must share a pixel column (row) to add a line there.
+pub const REFINE_COUNT: usize = 10;
+
+fn lines(size: f64, step: f64, extra: &[f64], min_gap: f64) -> Vec<f64> {
+    let n = (size / step).ceil().max(1.0) as usize;
+    let mut v: Vec<f64> = (0..n).map(|i| i as f64 * step).collect();
+    v.push(size);
+    for &e in extra {
+        if e > 0.0 && e < size {
+            v.push(e);
+        }
+    }
+    v.sort_by(f64::total_cmp);
+    // Drop lines closer than `min_gap` to the previous one, keeping the
+    // ends: near-duplicates only make cells degenerate.
+    let mut out: Vec<f64> = Vec::with_capacity(v.len());
+    for x in v {
+        match out.last() {
+            Some(&last) if x - last < min_gap => {
+                if x == size {
+                    *out.last_mut().expect("not empty") = size;
+                }
+            }
+            _ => out.push(x),
+        }
+    }
+    if out.len() < 2 {
+        out = vec![0.0, size];
+    }
+    out
+}
+
+/// Coordinates (x or y) shared by at least [`REFINE_COUNT`] points, bucketed
+/// by `bucket` px: the mean of each full bucket.
+pub fn crowded(coords: impl Iterator<Item = f64>, bucket: f64) -> Vec<f64> {
+    let mut sums: std::collections::HashMap<i64, (f64, usize)> = Default::default();
+    for c in coords {
+        let e = sums.entry((c / bucket).floor() as i64).or_insert((0.0, 0));
+        e.0 += c;
+        e.1 += 1;
+    }
+    let mut v: Vec<f64> = sums
+        .into_values()
+        .filter(|&(_, n)| n >= REFINE_COUNT)
+        .map(|(s, n)| s / n as f64)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+impl Grid {
+    /// A grid of step `r` over `width × height`, with extra lines.
+    pub fn new(width: f64, height: f64, r: f64, extra_x: &[f64], extra_y: &[f64]) -> Self {
+        let gap = (r * 0.25).max(0.5);
+        Self {
+            xs: lines(width, r, extra_x, gap),
+            ys: lines(height, r, extra_y, gap),
+        }
+    }
+
+    /// Number of columns.
+    pub fn nx(&self) -> usize {
+        self.xs.len()
+    }
+
+    /// Number of rows.
+    pub fn ny(&self) -> usize {
+        self.ys.len()
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.nx() * self.ny()
+    }
+
+    /// No nodes (never, for a built grid).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Index of node (i, j), row-major.
+    pub fn node(&self, i: usize, j: usize) -> usize {
+        j * self.nx() + i
+    }
+
+    /// Whether node (i, j) is on the image border.
+    pub fn on_border(&self, i: usize, j: usize) -> bool {
+        i == 0 || j == 0 || i + 1 == self.nx() || j + 1 == self.ny()
+    }
+
+    /// Cell containing `x` along one axis and the fraction across it.
+    pub fn locate(lines: &[f64], x: f64) -> (usize, f64) {
+        let k = lines.partition_point(|&l| l <= x).clamp(1, lines.len() - 1) - 1;
+        let t = ((x - lines[k]) / (lines[k + 1] - lines[k])).clamp(0.0, 1.0);
+        (k, t)
+    }
+
+    /// The four nodes around a point and their bilinear weights.
+    pub fn weights(&self, x: f64, y: f64) -> [(usize, f64); 4] {
+        let (i, tx) = Self::locate(&self.xs, x);
+        let (j, ty) = Self::locate(&self.ys, y);
+        [
+            (self.node(i, j), (1.0 - tx) * (1.0 - ty)),
+            (self.node(i + 1, j), tx * (1.0 - ty)),
+            (self.node(i, j + 1), (1.0 - tx) * ty),
+            (self.node(i + 1, j + 1), tx * ty),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regular_grid_includes_border() {
+        let g = Grid::new(10.0, 7.0, 4.0, &[], &[]);
+        assert_eq!(g.xs, vec![0.0, 4.0, 8.0, 10.0]);
+        assert_eq!(g.ys, vec![0.0, 4.0, 7.0]);
+    }
+
+    #[test]
+    fn crowded_rows_are_added() {
+        let pts = (0..30).map(|i| 5.3 + 0.01 * (i % 3) as f64);
+        let extra = crowded(pts, 1.0);
+        assert_eq!(extra.len(), 1);
+        let g = Grid::new(20.0, 20.0, 4.0, &[], &extra);
+        assert!(g.ys.iter().any(|&y| (y - extra[0]).abs() < 1e-12));
+    }
+
+    #[test]
+    fn weights_interpolate_position() {
+        let g = Grid::new(16.0, 16.0, 4.0, &[], &[3.0]);
+        let w = g.weights(5.0, 3.5);
+        let sum: f64 = w.iter().map(|&(_, w)| w).sum();
+        assert!((sum - 1.0).abs() < 1e-12);
+        let x: f64 = w.iter().map(|&(n, w)| w * g.xs[n % g.nx()]).sum();
+        let y: f64 = w.iter().map(|&(n, w)| w * g.ys[n / g.nx()]).sum();
+        assert!((x - 5.0).abs() < 1e-12 && (y - 3.5).abs() < 1e-12);
+    }
+}

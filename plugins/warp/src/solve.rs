@@ -1,0 +1,412 @@
+//! The map on the mesh: smooth (harmonic or bi-Laplacian) node values that
+//! honour the curve constraints, by sparse Cholesky (faer).
+//!
+//! Where the paper pins only the nodes a curve point happens to fall on,
+//! every constraint here holds *between* nodes: a constraint says "the
+//! bilinear interpolation of the map at point p is v", a linear equation on
+//! the four nodes around p. The constraints enter as a heavily weighted
+//! least-squares term next to the smoothness energy, so the system stays
+//! symmetric positive definite: one Cholesky factorisation, reused for any
+//! new constraint *values* (the preview's drag loop) by back-substitution.
+//!
+//! The border nodes are fixed to the identity (the image border stays put).
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+use restyle_sdk::Point;
+
+use crate::mesh::Grid;
+
+/// Which energy the free nodes minimise.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Smoothness {
+    /// Dirichlet energy (the paper's eqs. 2–3): local, may kink across a
+    /// moved curve.
+    Harmonic,
+    /// Squared Laplacian: no kink across curves, smoother far field, but
+    /// reaches further.
+    Biharmonic,
+}
+
+/// How strongly constraints win over smoothness, relative to the mean
+/// diagonal of the smoothness matrix. 2500 holds curves to ~1e-4 px while
+/// keeping the condition number far from f64's limits.
+const CONSTRAINT_WEIGHT: f64 = 2500.0;
+
+/// A factored system for fixed grid and constraint positions.
+pub struct System {
+    grid: Grid,
+    /// Node → unknown index, `None` on the border.
+    unknown: Vec<Option<u32>>,
+    llt: Llt<usize, f64>,
+    /// Per constraint, how it reads the nodes.
+    rows: Vec<ConstraintRow>,
+    /// Right-hand side from the fixed border alone.
+    base_rhs: Mat<f64>,
+    lambda: f64,
+}
+
+/// A constraint's bilinear read of the nodes: the unknowns it touches
+/// (`used` of the 4 slots) with weights, and the known border part (x, y).
+struct ConstraintRow {
+    unknowns: [(u32, f64); 4],
+    used: usize,
+    known: [f64; 2],
+}
+
+/// Map values at every node of a grid.
+#[derive(Clone, Debug)]
+pub struct NodeMap {
+    /// The grid.
+    pub grid: Grid,
+    /// Value at node `j * nx + i`.
+    pub values: Vec<Point>,
+}
+
+impl NodeMap {
+    /// The identity map on a grid.
+    pub fn identity(grid: Grid) -> Self {
+        let values = (0..grid.len())
+            .map(|n| Point::new(grid.xs[n % grid.nx()], grid.ys[n / grid.nx()]))
+            .collect();
+        Self { grid, values }
+    }
+
+    /// Bilinear interpolation of the map at a point.
+    pub fn eval(&self, p: Point) -> Point {
+        self.grid
+            .weights(p.x, p.y)
+            .iter()
+            .fold(Point::default(), |acc, &(n, w)| acc + self.values[n] * w)
+    }
+}
+
+/// Accumulates a symmetric matrix whose entries couple only grid nodes
+/// within `reach` rows and columns of each other, without a sort.
+struct Stencil {
+    reach: usize,
+    width: usize,
+    nx: usize,
+    slots: Vec<f64>,
+}
+
+impl Stencil {
+    fn new(grid: &Grid, reach: usize) -> Self {
+        let width = 2 * reach + 1;
+        Self {
+            reach,
+            width,
+            nx: grid.nx(),
+            slots: vec![0.0; grid.len() * width * width],
+        }
+    }
+
+    fn add(&mut self, a: usize, b: usize, v: f64) {
+        let (ai, aj) = ((a % self.nx) as isize, (a / self.nx) as isize);
+        let (bi, bj) = ((b % self.nx) as isize, (b / self.nx) as isize);
+        let r = self.reach as isize;
+        let (di, dj) = (bi - ai + r, bj - aj + r);
+        debug_assert!(di >= 0 && dj >= 0 && di <= 2 * r && dj <= 2 * r);
+        self.slots[(a * self.width + dj as usize) * self.width + di as usize] += v;
+    }
+
+    fn mean_diagonal(&self, unknown: &[Option<u32>]) -> f64 {
+        let c = self.reach * self.width + self.reach;
+        let (mut s, mut n) = (0.0, 0usize);
+        for (a, u) in unknown.iter().enumerate() {
+            if u.is_some() {
+                s += self.slots[a * self.width * self.width + c];
+                n += 1;
+            }
+        }
+        if n == 0 { 1.0 } else { s / n as f64 }
+    }
+
+    /// Lower triangle as triplets over unknowns.
+    fn triplets(&self, unknown: &[Option<u32>]) -> Vec<Triplet<usize, usize, f64>> {
+        let r = self.reach as isize;
+        let mut out = Vec::with_capacity(self.slots.len() / 2);
+        let rows = unknown.len() / self.nx;
+        for (a, ua) in unknown.iter().enumerate() {
+            let Some(ua) = *ua else { continue };
+            let (ai, aj) = ((a % self.nx) as isize, (a / self.nx) as isize);
+            for dj in 0..self.width {
+                for di in 0..self.width {
+                    let v = self.slots[(a * self.width + dj) * self.width + di];
+                    if v == 0.0 {
+                        continue;
+                    }
+                    let (bi, bj) = (ai + di as isize - r, aj + dj as isize - r);
+                    if bi < 0 || bj < 0 || bi >= self.nx as isize || bj >= rows as isize {
+                        continue;
+                    }
+                    let b = bj as usize * self.nx + bi as usize;
+                    if let Some(ub) = unknown[b]
+                        && ub >= ua
+                    {
+                        out.push(Triplet::new(ub as usize, ua as usize, v));
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+fn node_pos(grid: &Grid, n: usize) -> [f64; 2] {
+    [grid.xs[n % grid.nx()], grid.ys[n / grid.nx()]]
+}
+
+/// Width of the dual cell around line `k` (half cells at the ends).
+fn dual(lines: &[f64], k: usize) -> f64 {
+    let lo = if k == 0 {
+        lines[0]
+    } else {
+        0.5 * (lines[k - 1] + lines[k])
+    };
+    let hi = if k + 1 == lines.len() {
+        lines[k]
+    } else {
+        0.5 * (lines[k] + lines[k + 1])
+    };
+    hi - lo
+}
+
+/// Edges of the finite-volume Laplacian: (node a, node b, weight).
+fn laplacian_edges(grid: &Grid) -> Vec<(usize, usize, f64)> {
+    let mut e = Vec::with_capacity(2 * grid.len());
+    for j in 0..grid.ny() {
+        for i in 0..grid.nx() {
+            let a = grid.node(i, j);
+            if i + 1 < grid.nx() {
+                let w = dual(&grid.ys, j) / (grid.xs[i + 1] - grid.xs[i]);
+                e.push((a, grid.node(i + 1, j), w));
+            }
+            if j + 1 < grid.ny() {
+                let w = dual(&grid.xs, i) / (grid.ys[j + 1] - grid.ys[j]);
+                e.push((a, grid.node(i, j + 1), w));
+            }
+        }
+    }
+    e
+}
+
+impl System {
+    /// Assemble and factor the system for constraints at `positions`.
+    pub fn factor(grid: Grid, positions: &[Point], smoothness: Smoothness) -> Result<Self, String> {
+        let mut unknown = vec![None; grid.len()];
+        let mut count = 0u32;
+        for j in 0..grid.ny() {
+            for i in 0..grid.nx() {
+                if !grid.on_border(i, j) {
+                    unknown[grid.node(i, j)] = Some(count);
+                    count += 1;
+                }
+            }
+        }
+        let n = count as usize;
+        let mut base_rhs = Mat::<f64>::zeros(n, 2);
+        let reach = match smoothness {
+            Smoothness::Harmonic => 1,
+            Smoothness::Biharmonic => 2,
+        };
+        let mut k = Stencil::new(&grid, reach);
+        let edges = laplacian_edges(&grid);
+        match smoothness {
+            Smoothness::Harmonic => {
+                for &(a, b, w) in &edges {
+                    for (p, q) in [(a, b), (b, a)] {
+                        if let Some(up) = unknown[p] {
+                            k.add(p, p, w);
+                            match unknown[q] {
+                                Some(_) => k.add(p, q, -w),
+                                None => {
+                                    let v = node_pos(&grid, q);
+                                    base_rhs[(up as usize, 0)] += w * v[0];
+                                    base_rhs[(up as usize, 1)] += w * v[1];
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            Smoothness::Biharmonic => {
+                // Rows of the Laplacian at interior nodes, then Lᵀ D⁻¹ L.
+                let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); grid.len()];
+                for &(a, b, w) in &edges {
+                    rows[a].push((b, w));
+                    rows[a].push((a, -w));
+                    rows[b].push((a, w));
+                    rows[b].push((b, -w));
+                }
+                for (i, row) in rows.iter().enumerate() {
+                    if unknown[i].is_none() {
+                        continue;
+                    }
+                    let area = dual(&grid.xs, i % grid.nx()) * dual(&grid.ys, i / grid.nx());
+                    let mut known = [0.0; 2];
+                    for &(q, w) in row {
+                        if unknown[q].is_none() {
+                            let v = node_pos(&grid, q);
+                            known[0] += w * v[0];
+                            known[1] += w * v[1];
+                        }
+                    }
+                    for &(p, wp) in row {
+                        let Some(up) = unknown[p] else { continue };
+                        for &(q, wq) in row {
+                            if unknown[q].is_some() {
+                                k.add(p, q, wp * wq / area);
+                            }
+                        }
+                        base_rhs[(up as usize, 0)] -= wp * known[0] / area;
+                        base_rhs[(up as usize, 1)] -= wp * known[1] / area;
+                    }
+                }
+            }
+        }
+        let lambda = CONSTRAINT_WEIGHT * k.mean_diagonal(&unknown);
+        let mut rows = Vec::with_capacity(positions.len());
+        for p in positions {
+            let w = grid.weights(p.x, p.y);
+            let mut entry = [(u32::MAX, 0.0); 4];
+            let mut used = 0;
+            let mut known = [0.0; 2];
+            for &(node, wn) in &w {
+                match unknown[node] {
+                    Some(u) => {
+                        entry[used] = (u, wn);
+                        used += 1;
+                    }
+                    None => {
+                        let v = node_pos(&grid, node);
+                        known[0] += wn * v[0];
+                        known[1] += wn * v[1];
+                    }
+                }
+            }
+            for &(a, wa) in &w {
+                if unknown[a].is_none() {
+                    continue;
+                }
+                for &(b, wb) in &w {
+                    if unknown[b].is_some() {
+                        k.add(a, b, lambda * wa * wb);
+                    }
+                }
+            }
+            rows.push(ConstraintRow {
+                unknowns: entry,
+                used,
+                known,
+            });
+        }
+        if n == 0 {
+            return Err("the image is too small for a warp mesh (no interior nodes)".into());
+        }
+        let triplets = k.triplets(&unknown);
+        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
+            .map_err(|e| format!("cannot assemble the warp system: {e:?}"))?;
+        let symbolic = SymbolicLlt::try_new(mat.symbolic(), Side::Lower)
+            .map_err(|e| format!("cannot analyse the warp system: {e:?}"))?;
+        let llt = Llt::try_new_with_symbolic(symbolic, mat.as_ref(), Side::Lower)
+            .map_err(|e| format!("the warp system is not positive definite: {e:?}"))?;
+        Ok(Self {
+            grid,
+            unknown,
+            llt,
+            rows,
+            base_rhs,
+            lambda,
+        })
+    }
+
+    /// The grid this system lives on.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Node values for these constraint values (one per position given to
+    /// [`System::factor`]): back-substitution only.
+    pub fn solve(&self, values: &[Point]) -> NodeMap {
+        assert_eq!(values.len(), self.rows.len(), "one value per constraint");
+        let mut rhs = self.base_rhs.clone();
+        for (row, v) in self.rows.iter().zip(values) {
+            let r = [v.x - row.known[0], v.y - row.known[1]];
+            for &(u, w) in &row.unknowns[..row.used] {
+                rhs[(u as usize, 0)] += self.lambda * w * r[0];
+                rhs[(u as usize, 1)] += self.lambda * w * r[1];
+            }
+        }
+        self.llt.solve_in_place(rhs.as_mut());
+        let mut map = NodeMap::identity(self.grid.clone());
+        for (node, u) in self.unknown.iter().enumerate() {
+            if let Some(u) = u {
+                map.values[node] = Point::new(rhs[(*u as usize, 0)], rhs[(*u as usize, 1)]);
+            }
+        }
+        map
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> Grid {
+        Grid::new(64.0, 48.0, 4.0, &[], &[])
+    }
+
+    #[test]
+    fn no_constraints_is_identity() {
+        for s in [Smoothness::Harmonic, Smoothness::Biharmonic] {
+            let sys = System::factor(grid(), &[], s).unwrap();
+            let m = sys.solve(&[]);
+            let id = NodeMap::identity(grid());
+            for (a, b) in m.values.iter().zip(&id.values) {
+                assert!(a.distance(*b) < 1e-9, "{s:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn off_node_constraints_hold_sub_pixel() {
+        // Points between nodes, all shifted by (3, -2): the map must pass
+        // through every one of them, not just near nodes.
+        let pos: Vec<Point> = (0..60)
+            .map(|k| Point::new(10.3 + 0.7 * k as f64, 20.1 + 0.13 * k as f64))
+            .collect();
+        let vals: Vec<Point> = pos.iter().map(|p| *p + Point::new(3.0, -2.0)).collect();
+        for s in [Smoothness::Harmonic, Smoothness::Biharmonic] {
+            let sys = System::factor(grid(), &pos, s).unwrap();
+            let m = sys.solve(&vals);
+            let worst = pos
+                .iter()
+                .zip(&vals)
+                .map(|(p, v)| m.eval(*p).distance(*v))
+                .fold(0.0, f64::max);
+            assert!(worst < 0.01, "{s:?}: {worst}");
+            // The border stays fixed.
+            assert_eq!(m.values[0], Point::new(0.0, 0.0));
+            assert_eq!(m.values[m.grid.nx() - 1], Point::new(64.0, 0.0));
+        }
+    }
+
+    #[test]
+    fn resolve_with_new_values_matches_fresh_factorisation() {
+        let pos: Vec<Point> = (0..20)
+            .map(|k| Point::new(8.5 + k as f64 * 2.0, 24.2))
+            .collect();
+        let sys = System::factor(grid(), &pos, Smoothness::Harmonic).unwrap();
+        let v1: Vec<Point> = pos.iter().map(|p| *p + Point::new(0.0, 5.0)).collect();
+        let a = sys.solve(&v1);
+        let b = System::factor(grid(), &pos, Smoothness::Harmonic)
+            .unwrap()
+            .solve(&v1);
+        for (p, q) in a.values.iter().zip(&b.values) {
+            assert!(p.distance(*q) < 1e-9);
+        }
+    }
+}

@@ -1,0 +1,288 @@
+//! The whole warp of a document: curves → pairs → inverse map → pixels.
+
+use std::time::Instant;
+
+use restyle_sdk::geometry::{BezierChain, Point};
+use restyle_sdk::{Curve, Document, Error, Host, Params};
+use serde_json::json;
+
+use crate::correspondence::{Pair, arc_pairs, paper_pairs};
+use crate::mesh::{Grid, crowded};
+use crate::resample::{Interpolation, count_folds, warp_image};
+use crate::solve::{NodeMap, Smoothness, System};
+
+/// Which scheme solves the map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solver {
+    /// Sub-pixel constraints, sparse Cholesky.
+    Restyle,
+    /// The paper as written: node-snapped constraints, banded LU.
+    Paper,
+}
+
+/// Resolved parameters of the warp.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Scheme.
+    pub solver: Solver,
+    /// Energy of the free nodes (Restyle solver).
+    pub smoothness: Smoothness,
+    /// Grid step r, px.
+    pub mesh_step: f64,
+    /// Resampling filter.
+    pub interpolation: Interpolation,
+    /// Constraint spacing along target curves, px.
+    pub arc_step: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            solver: Solver::Restyle,
+            smoothness: Smoothness::Harmonic,
+            mesh_step: 4.0,
+            interpolation: Interpolation::Bilinear,
+            arc_step: 0.5,
+        }
+    }
+}
+
+impl Options {
+    /// From the filter's checked parameters.
+    pub fn from_params(p: &Params) -> Self {
+        let d = Self::default();
+        Self {
+            solver: match p.str("solver") {
+                Some("paper") => Solver::Paper,
+                _ => Solver::Restyle,
+            },
+            smoothness: match p.str("smoothness") {
+                Some("biharmonic") => Smoothness::Biharmonic,
+                _ => Smoothness::Harmonic,
+            },
+            mesh_step: p.f64("mesh_step").unwrap_or(d.mesh_step),
+            interpolation: match p.str("interpolation") {
+                Some("bicubic") => Interpolation::Bicubic,
+                _ => Interpolation::Bilinear,
+            },
+            arc_step: p.f64("arc_step").unwrap_or(d.arc_step),
+        }
+    }
+}
+
+/// What a warp did, also written to `meta`.
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    /// Mesh cells whose map folds over.
+    pub fold_cells: usize,
+    /// Pixel area of those cells.
+    pub fold_pixels: f64,
+    /// Constraint pairs used.
+    pub pairs: usize,
+    /// Grid size (columns, rows).
+    pub grid: (usize, usize),
+    /// Milliseconds spent solving the map.
+    pub solve_ms: f64,
+    /// Milliseconds spent resampling.
+    pub resample_ms: f64,
+    /// Things the user should know (ignored curves, crossings).
+    pub warnings: Vec<String>,
+}
+
+fn zero_length(c: &BezierChain) -> bool {
+    c.arc_length() < 1e-6
+}
+
+fn intersects_image(c: &BezierChain, w: f64, h: f64) -> bool {
+    let bb = c.bounding_box();
+    bb.max.x >= 0.0 && bb.max.y >= 0.0 && bb.min.x <= w && bb.min.y <= h
+}
+
+/// The (target → source) pairs of every curve, with warnings for curves
+/// left out. Errors name the curve.
+pub fn build_pairs(
+    curves: &[Curve],
+    width: f64,
+    height: f64,
+    opts: &Options,
+) -> Result<(Vec<Pair>, Vec<String>), String> {
+    let mut pairs = Vec::new();
+    let mut warnings = Vec::new();
+    for c in curves {
+        c.validate().map_err(|e| e.to_string())?;
+        // A fixed curve is pinned whatever its target says.
+        let target = if c.fixed {
+            &c.source
+        } else {
+            c.target_or_source()
+        };
+        if c.fixed && c.target.as_ref().is_some_and(|t| t != &c.source) {
+            warnings.push(format!(
+                "curve \"{}\" is fixed: its target is ignored",
+                c.id
+            ));
+        }
+        if !intersects_image(&c.source, width, height) && !intersects_image(target, width, height) {
+            warnings.push(format!(
+                "curve \"{}\" lies wholly outside the {width}×{height} image: ignored",
+                c.id
+            ));
+            continue;
+        }
+        match (zero_length(&c.source), zero_length(target)) {
+            // A zero-length curve is a point handle: one pair.
+            (true, true) => pairs.push(Pair {
+                target: target.start(),
+                source: c.source.start(),
+            }),
+            (true, false) => {
+                return Err(format!(
+                    "curve \"{}\": source has zero length but target does not; a point cannot be stretched into a curve",
+                    c.id
+                ));
+            }
+            (false, true) => {
+                return Err(format!(
+                    "curve \"{}\": target has zero length; a curve cannot be collapsed to a point",
+                    c.id
+                ));
+            }
+            (false, false) => {
+                let p = match opts.solver {
+                    Solver::Restyle => arc_pairs(&c.source, target, opts.arc_step),
+                    Solver::Paper => paper_pairs(&c.source, target, opts.arc_step.max(1.0)),
+                };
+                pairs.extend(p);
+            }
+        }
+    }
+    let before = pairs.len();
+    pairs.retain(|p| {
+        p.target.x >= 0.0 && p.target.y >= 0.0 && p.target.x <= width && p.target.y <= height
+    });
+    if pairs.len() < before {
+        warnings.push(format!(
+            "{} curve points outside the image were left out",
+            before - pairs.len()
+        ));
+    }
+    if let Some(w) = crossing_warning(curves) {
+        warnings.push(w);
+    }
+    Ok((pairs, warnings))
+}
+
+/// A warning if two moved target curves cross away from shared endpoints:
+/// the map is then a compromise there and usually folds.
+fn crossing_warning(curves: &[Curve]) -> Option<String> {
+    let moving: Vec<(&str, Vec<Point>)> = curves
+        .iter()
+        .filter(|c| !c.fixed && c.target.is_some())
+        .map(|c| {
+            let t = c.target_or_source();
+            (
+                c.id.as_str(),
+                t.sample_by_arc_step(2.0).iter().map(|s| s.point).collect(),
+            )
+        })
+        .collect();
+    let seg_cross = |a: Point, b: Point, c: Point, d: Point| -> bool {
+        let cr =
+            |o: Point, p: Point, q: Point| (p.x - o.x) * (q.y - o.y) - (p.y - o.y) * (q.x - o.x);
+        let (d1, d2) = (cr(c, d, a), cr(c, d, b));
+        let (d3, d4) = (cr(a, b, c), cr(a, b, d));
+        d1 * d2 < 0.0 && d3 * d4 < 0.0
+    };
+    for (k, (ida, pa)) in moving.iter().enumerate() {
+        for (idb, pb) in &moving[k + 1..] {
+            let ends = [pb[0], pb[pb.len() - 1]];
+            for sa in pa.windows(2) {
+                for sb in pb.windows(2) {
+                    let near_end = ends.iter().any(|e| e.distance(sa[0]) < 3.0);
+                    if !near_end && seg_cross(sa[0], sa[1], sb[0], sb[1]) {
+                        return Some(format!(
+                            "targets of curves \"{ida}\" and \"{idb}\" cross near ({:.0}, {:.0}): the map is a compromise there and may fold",
+                            sa[0].x, sa[0].y
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    None
+}
+
+/// The inverse map (output → source) for these pairs.
+pub fn inverse_map(
+    pairs: &[Pair],
+    width: f64,
+    height: f64,
+    opts: &Options,
+) -> Result<NodeMap, String> {
+    match opts.solver {
+        Solver::Paper => crate::paper::paper_map(width, height, opts.mesh_step, pairs),
+        Solver::Restyle => {
+            let extra_x = crowded(pairs.iter().map(|p| p.target.x), 1.0);
+            let extra_y = crowded(pairs.iter().map(|p| p.target.y), 1.0);
+            let grid = Grid::new(width, height, opts.mesh_step, &extra_x, &extra_y);
+            let positions: Vec<Point> = pairs.iter().map(|p| p.target).collect();
+            let values: Vec<Point> = pairs.iter().map(|p| p.source).collect();
+            Ok(System::factor(grid, &positions, opts.smoothness)?.solve(&values))
+        }
+    }
+}
+
+/// Warp a document; returns it with `source := target` and meta filled.
+pub fn warp_document(
+    mut doc: Document,
+    opts: &Options,
+    host: &Host<'_>,
+) -> Result<(Document, Report), Error> {
+    let (w, h) = (doc.image.width() as f64, doc.image.height() as f64);
+    host.progress(0.0, "pairing curves");
+    let (pairs, warnings) = build_pairs(&doc.curves, w, h, opts)?;
+    host.check_cancelled()?;
+    let t0 = Instant::now();
+    host.progress(0.1, "solving the map");
+    let map = inverse_map(&pairs, w, h, opts)?;
+    let solve_ms = t0.elapsed().as_secs_f64() * 1e3;
+    host.check_cancelled()?;
+    let (fold_cells, fold_pixels) = count_folds(&map);
+    host.progress(0.6, "resampling");
+    let t1 = Instant::now();
+    doc.image = warp_image(&doc.image, &map, opts.interpolation);
+    let resample_ms = t1.elapsed().as_secs_f64() * 1e3;
+    for c in &mut doc.curves {
+        if let Some(t) = c.target.take()
+            && !c.fixed
+        {
+            c.source = t;
+        }
+    }
+    let report = Report {
+        fold_cells,
+        fold_pixels,
+        pairs: pairs.len(),
+        grid: (map.grid.nx(), map.grid.ny()),
+        solve_ms,
+        resample_ms,
+        warnings,
+    };
+    doc.meta.insert(
+        "folds".into(),
+        json!({"cells": report.fold_cells, "pixels": report.fold_pixels.round()}),
+    );
+    doc.meta.insert(
+        "warp".into(),
+        json!({
+            "solver": match opts.solver { Solver::Restyle => "restyle", Solver::Paper => "paper" },
+            "grid": [report.grid.0, report.grid.1],
+            "constraints": report.pairs,
+            "solve_ms": (report.solve_ms * 10.0).round() / 10.0,
+            "resample_ms": (report.resample_ms * 10.0).round() / 10.0,
+            "warnings": report.warnings,
+        }),
+    );
+    host.progress(1.0, "warped");
+    Ok((doc, report))
+}
