@@ -5,7 +5,8 @@
 //!   templates to `target/<profile>/templates/`, where `restyle` finds them
 //!   next to its executable. Test fixture plugins go to
 //!   `target/<profile>/test-plugins/`, which the host never searches.
-//! - `demo`: stage a release build and run the README's main job.
+//! - `demo`: stage a release build and run the README's main job: warp the
+//!   bundled car so its roof line drops, with an overlay view before and after.
 //! - `test [ARGS]`: stage a debug build and run every test of the workspace.
 
 use std::path::{Path, PathBuf};
@@ -129,17 +130,44 @@ fn demo() -> Result<(), String> {
     let out = stage(true)?;
     let root = root();
     let samples = root.join("docs/samples");
-    let demo_dir = target_dir().join("demo");
-    let result = demo_dir.join("skoda-overlay.png");
-    run(Command::new(out.join("restyle"))
+    let image = samples.join("skoda-hatchback-side.png");
+    let curves = samples.join("skoda-hatchback-side.curves.json");
+    let demo = target_dir().join("demo");
+    let restyle = || Command::new(out.join("restyle"));
+    let before = demo.join("before-overlay.png");
+    let warped = demo.join("warped.png");
+    let warped_curves = demo.join("warped.curves.json");
+    let after = demo.join("after-overlay.png");
+    run(restyle()
         .arg("apply")
         .arg("overlay")
-        .arg(samples.join("skoda-hatchback-side.png"))
+        .arg(&image)
         .arg("--curves")
-        .arg(samples.join("skoda-hatchback-side.curves.json"))
+        .arg(&curves)
         .arg("-o")
-        .arg(&result))?;
-    println!("wrote {}", result.display());
+        .arg(&before))?;
+    run(restyle()
+        .arg("-v")
+        .arg("apply")
+        .arg("warp")
+        .arg(&image)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("--save-curves")
+        .arg(&warped_curves)
+        .arg("-o")
+        .arg(&warped))?;
+    run(restyle()
+        .arg("apply")
+        .arg("overlay")
+        .arg(&warped)
+        .arg("--curves")
+        .arg(&warped_curves)
+        .arg("-o")
+        .arg(&after))?;
+    println!("before, with its curves:  {}", before.display());
+    println!("warped (roof lowered):    {}", warped.display());
+    println!("after, with its curves:   {}", after.display());
     Ok(())
 }
 

@@ -3,8 +3,9 @@
 //! an x (y) value, so near-vertical (near-horizontal) curves run along grid
 //! lines instead of across cells.
 
-/// Grid lines: node (i, j) is at (xs\[i\], ys\[j\]); both include 0 and the
-/// image size, so the border is made of nodes.
+/// Grid lines: node (i, j) is at (xs\[i\], ys\[j\]); both include 0, the
+/// image size and the outermost pixel centres (0.5 and size − 0.5), so the
+/// border — two lines on each side — is made of nodes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid {
     /// Column positions, increasing.
@@ -39,6 +40,16 @@ fn lines(size: f64, step: f64, extra: &[f64], min_gap: f64) -> Vec<f64> {
             _ => out.push(x),
         }
     }
+    // The centres of the outermost pixels are grid lines too, so the
+    // border rows and columns of pixels can be pinned exactly.
+    for c in [0.5, size - 0.5] {
+        if c > 0.0 && c < size && !out.contains(&c) {
+            out.retain(|&x| x == 0.0 || x == size || (x - c).abs() >= 0.25);
+            out.push(c);
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup();
     if out.len() < 2 {
         out = vec![0.0, size];
     }
@@ -98,9 +109,13 @@ impl Grid {
         j * self.nx() + i
     }
 
-    /// Whether node (i, j) is on the image border.
+    /// Whether node (i, j) is on the image border: the edge itself or the
+    /// centre line of the outermost pixels, both held to the identity.
     pub fn on_border(&self, i: usize, j: usize) -> bool {
-        i == 0 || j == 0 || i + 1 == self.nx() || j + 1 == self.ny()
+        let edge = |k: usize, n: usize, lines: &[f64]| {
+            k == 0 || k + 1 == n || lines[k] <= 0.5 || lines[k] >= lines[n - 1] - 0.5
+        };
+        edge(i, self.nx(), &self.xs) || edge(j, self.ny(), &self.ys)
     }
 
     /// Cell containing `x` along one axis and the fraction across it.
@@ -130,8 +145,9 @@ mod tests {
     #[test]
     fn regular_grid_includes_border() {
         let g = Grid::new(10.0, 7.0, 4.0, &[], &[]);
-        assert_eq!(g.xs, vec![0.0, 4.0, 8.0, 10.0]);
-        assert_eq!(g.ys, vec![0.0, 4.0, 7.0]);
+        assert_eq!(g.xs, vec![0.0, 0.5, 4.0, 8.0, 9.5, 10.0]);
+        assert_eq!(g.ys, vec![0.0, 0.5, 4.0, 6.5, 7.0]);
+        assert!(g.on_border(1, 2) && g.on_border(4, 2) && !g.on_border(2, 2));
     }
 
     #[test]

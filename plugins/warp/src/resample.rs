@@ -82,9 +82,11 @@ impl Sample for u16 {
     }
 }
 
-fn warp_buffer<T: Sample>(
+/// Resample every row; `CH` samples per pixel, fixed at compile time so the
+/// per-channel loops unroll.
+fn warp_buffer<T: Sample, const CH: usize>(
     src: &[T],
-    (w, h, ch): (usize, usize, usize),
+    (w, h): (usize, usize),
     map: &NodeMap,
     interp: Interpolation,
     max: f32,
@@ -93,13 +95,12 @@ fn warp_buffer<T: Sample>(
     let cy = axis_cells(&map.grid.ys, h as u32);
     let nx = map.grid.nx();
     let v = &map.values;
-    let mut out = vec![T::from_f(0.0, max); w * h * ch];
+    let mut out = vec![T::from_f(0.0, max); w * h * CH];
     let (wi, hi) = (w as isize, h as isize);
-    out.par_chunks_mut(w * ch)
+    out.par_chunks_mut(w * CH)
         .zip(cy.par_iter())
         .enumerate()
         .for_each(|(y, (row, &(j, ty)))| {
-            let mut acc = [0f32; 4];
             for (x, &(i, tx)) in cx.iter().enumerate() {
                 let n = j * nx + i;
                 let top = v[n] * (1.0 - tx) + v[n + 1] * tx;
@@ -107,53 +108,86 @@ fn warp_buffer<T: Sample>(
                 let s = top * (1.0 - ty) + bot * ty;
                 // Pixel-index coordinates: the centre of pixel k is k + 0.5.
                 let (fx, fy) = (s.x - 0.5, s.y - 0.5);
-                let o = x * ch;
+                let o = x * CH;
+                let dst = &mut row[o..o + CH];
                 // A pixel that does not really move is copied bit-exactly,
                 // not blurred by a sub-visible resampling.
                 if (fx - x as f64).abs() < STILL && (fy - y as f64).abs() < STILL {
-                    let i = (y * w + x) * ch;
-                    row[o..o + ch].copy_from_slice(&src[i..i + ch]);
+                    let i = (y * w + x) * CH;
+                    dst.copy_from_slice(&src[i..i + CH]);
                     continue;
                 }
                 let (x0, y0) = (fx.floor(), fy.floor());
-                let (ax, ay) = (fx - x0, fy - y0);
+                let (ax, ay) = ((fx - x0) as f32, (fy - y0) as f32);
                 let (x0, y0) = (x0 as isize, y0 as isize);
-                acc[..ch].fill(0.0);
-                let mut tap = |xx: isize, yy: isize, wgt: f32| {
-                    let xx = xx.clamp(0, wi - 1) as usize;
-                    let yy = yy.clamp(0, hi - 1) as usize;
-                    let o = (yy * w + xx) * ch;
-                    for c in 0..ch {
-                        acc[c] += wgt * src[o + c].to_f();
-                    }
-                };
+                let mut acc = [0f32; CH];
                 match interp {
+                    Interpolation::Bilinear if x0 >= 0 && y0 >= 0 && x0 + 1 < wi && y0 + 1 < hi => {
+                        // Fast path: all four taps inside, no clamping.
+                        let i00 = (y0 as usize * w + x0 as usize) * CH;
+                        let i10 = i00 + CH;
+                        let i01 = i00 + w * CH;
+                        let i11 = i01 + CH;
+                        let (w00, w10) = ((1.0 - ax) * (1.0 - ay), ax * (1.0 - ay));
+                        let (w01, w11) = ((1.0 - ax) * ay, ax * ay);
+                        for c in 0..CH {
+                            acc[c] = w00 * src[i00 + c].to_f()
+                                + w10 * src[i10 + c].to_f()
+                                + w01 * src[i01 + c].to_f()
+                                + w11 * src[i11 + c].to_f();
+                        }
+                    }
                     Interpolation::Bilinear => {
-                        let (ax, ay) = (ax as f32, ay as f32);
+                        let mut tap = |xx: isize, yy: isize, wgt: f32| {
+                            let xx = xx.clamp(0, wi - 1) as usize;
+                            let yy = yy.clamp(0, hi - 1) as usize;
+                            let o = (yy * w + xx) * CH;
+                            for c in 0..CH {
+                                acc[c] += wgt * src[o + c].to_f();
+                            }
+                        };
                         tap(x0, y0, (1.0 - ax) * (1.0 - ay));
                         tap(x0 + 1, y0, ax * (1.0 - ay));
                         tap(x0, y0 + 1, (1.0 - ax) * ay);
                         tap(x0 + 1, y0 + 1, ax * ay);
                     }
                     Interpolation::Bicubic => {
-                        let (wx, wy) = (catmull_rom(ax), catmull_rom(ay));
+                        let (wx, wy) = (catmull_rom(ax as f64), catmull_rom(ay as f64));
                         for (dy, wyv) in wy.iter().enumerate() {
+                            let yy = (y0 + dy as isize - 1).clamp(0, hi - 1) as usize;
                             for (dx, wxv) in wx.iter().enumerate() {
-                                tap(
-                                    x0 + dx as isize - 1,
-                                    y0 + dy as isize - 1,
-                                    (wxv * wyv) as f32,
-                                );
+                                let xx = (x0 + dx as isize - 1).clamp(0, wi - 1) as usize;
+                                let o = (yy * w + xx) * CH;
+                                let wgt = (wxv * wyv) as f32;
+                                for c in 0..CH {
+                                    acc[c] += wgt * src[o + c].to_f();
+                                }
                             }
                         }
                     }
                 }
-                for c in 0..ch {
-                    row[o + c] = T::from_f(acc[c], max);
+                for c in 0..CH {
+                    dst[c] = T::from_f(acc[c], max);
                 }
             }
         });
     out
+}
+
+fn warp_samples<T: Sample>(
+    src: &[T],
+    dims: (usize, usize, usize),
+    map: &NodeMap,
+    interp: Interpolation,
+    max: f32,
+) -> Vec<T> {
+    let (w, h, ch) = dims;
+    match ch {
+        1 => warp_buffer::<T, 1>(src, (w, h), map, interp, max),
+        2 => warp_buffer::<T, 2>(src, (w, h), map, interp, max),
+        3 => warp_buffer::<T, 3>(src, (w, h), map, interp, max),
+        _ => warp_buffer::<T, 4>(src, (w, h), map, interp, max),
+    }
 }
 
 /// Warp an image through the inverse map (output pixel → source point).
@@ -165,8 +199,8 @@ pub fn warp_image(src: &Image, map: &NodeMap, interp: Interpolation) -> Image {
     );
     let max = src.max_value() as f32;
     let pixels = match src.pixels() {
-        Pixels::U8(v) => Pixels::U8(warp_buffer(v, dims, map, interp, max)),
-        Pixels::U16(v) => Pixels::U16(warp_buffer(v, dims, map, interp, max)),
+        Pixels::U8(v) => Pixels::U8(warp_samples(v, dims, map, interp, max)),
+        Pixels::U16(v) => Pixels::U16(warp_samples(v, dims, map, interp, max)),
     };
     Image::new(src.width(), src.height(), src.layout(), pixels).expect("same size as the source")
 }

@@ -11,10 +11,13 @@
 //!
 //! The border nodes are fixed to the identity (the image border stays put).
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::perm::Perm;
+use faer::sparse::linalg::cholesky::{
+    SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::{Conj, Mat, Par, Side};
 use restyle_sdk::Point;
 
 use crate::mesh::Grid;
@@ -40,7 +43,8 @@ pub struct System {
     grid: Grid,
     /// Node → unknown index, `None` on the border.
     unknown: Vec<Option<u32>>,
-    llt: Llt<usize, f64>,
+    symbolic: SymbolicCholesky<usize>,
+    factor: Vec<f64>,
     /// Per constraint, how it reads the nodes.
     rows: Vec<ConstraintRow>,
     /// Right-hand side from the fixed border alone.
@@ -174,6 +178,54 @@ fn dual(lines: &[f64], k: usize) -> f64 {
     hi - lo
 }
 
+/// A nested-dissection elimination order of the unknowns: split the grid
+/// by a line of `sep` nodes, order both halves recursively, the line last.
+/// On a grid this fills far less than minimum degree, and costs nothing to
+/// compute. Returns unknown indices in elimination order.
+fn nested_dissection(grid: &Grid, unknown: &[Option<u32>], sep: usize) -> Vec<usize> {
+    struct Nd<'a> {
+        nx: usize,
+        unknown: &'a [Option<u32>],
+        sep: usize,
+        out: Vec<usize>,
+    }
+    impl Nd<'_> {
+        fn push_box(&mut self, i0: usize, i1: usize, j0: usize, j1: usize) {
+            for j in j0..j1 {
+                for i in i0..i1 {
+                    if let Some(u) = self.unknown[j * self.nx + i] {
+                        self.out.push(u as usize);
+                    }
+                }
+            }
+        }
+        fn rec(&mut self, i0: usize, i1: usize, j0: usize, j1: usize) {
+            let (w, h) = (i1 - i0, j1 - j0);
+            if w * h <= 256 || w.max(h) <= 2 * self.sep + 2 {
+                self.push_box(i0, i1, j0, j1);
+            } else if w >= h {
+                let m = i0 + (w - self.sep) / 2;
+                self.rec(i0, m, j0, j1);
+                self.rec(m + self.sep, i1, j0, j1);
+                self.push_box(m, m + self.sep, j0, j1);
+            } else {
+                let m = j0 + (h - self.sep) / 2;
+                self.rec(i0, i1, j0, m);
+                self.rec(i0, i1, m + self.sep, j1);
+                self.push_box(i0, i1, m, m + self.sep);
+            }
+        }
+    }
+    let mut nd = Nd {
+        nx: grid.nx(),
+        unknown,
+        sep,
+        out: Vec::new(),
+    };
+    nd.rec(0, grid.nx(), 0, grid.ny());
+    nd.out
+}
+
 /// Edges of the finite-volume Laplacian: (node a, node b, weight).
 fn laplacian_edges(grid: &Grid) -> Vec<(usize, usize, f64)> {
     let mut e = Vec::with_capacity(2 * grid.len());
@@ -196,6 +248,7 @@ fn laplacian_edges(grid: &Grid) -> Vec<(usize, usize, f64)> {
 impl System {
     /// Assemble and factor the system for constraints at `positions`.
     pub fn factor(grid: Grid, positions: &[Point], smoothness: Smoothness) -> Result<Self, String> {
+        let t_start = std::time::Instant::now();
         let mut unknown = vec![None; grid.len()];
         let mut count = 0u32;
         for j in 0..grid.ny() {
@@ -309,14 +362,54 @@ impl System {
         let triplets = k.triplets(&unknown);
         let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
             .map_err(|e| format!("cannot assemble the warp system: {e:?}"))?;
-        let symbolic = SymbolicLlt::try_new(mat.symbolic(), Side::Lower)
-            .map_err(|e| format!("cannot analyse the warp system: {e:?}"))?;
-        let llt = Llt::try_new_with_symbolic(symbolic, mat.as_ref(), Side::Lower)
+        let t_assembled = std::time::Instant::now();
+        let order = nested_dissection(&grid, &unknown, reach);
+        let mut inverse = vec![0usize; n];
+        for (k, &u) in order.iter().enumerate() {
+            inverse[u] = k;
+        }
+        let perm = Perm::new_checked(order.into_boxed_slice(), inverse.into_boxed_slice(), n);
+        let symbolic = factorize_symbolic_cholesky(
+            mat.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Custom(perm.as_ref()),
+            Default::default(),
+        )
+        .map_err(|e| format!("cannot analyse the warp system: {e:?}"))?;
+        let t_symbolic = std::time::Instant::now();
+        let mut factor = vec![0.0; symbolic.len_val()];
+        // Sequential: on few cores faer's parallel sparse kernels were
+        // slower here (measured 229 ms vs 155 ms for the numeric factor).
+        let par = Par::Seq;
+        let mut mem =
+            MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
+        symbolic
+            .factorize_numeric_llt(
+                &mut factor,
+                mat.as_ref(),
+                Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
             .map_err(|e| format!("the warp system is not positive definite: {e:?}"))?;
+        let t_numeric = std::time::Instant::now();
+        if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
+            eprintln!(
+                "warp: {n} unknowns, {} entries, factor {} values; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
+                triplets.len(),
+                factor.len(),
+                (t_assembled - t_start).as_secs_f64() * 1e3,
+                (t_symbolic - t_assembled).as_secs_f64() * 1e3,
+                (t_numeric - t_symbolic).as_secs_f64() * 1e3
+            );
+        }
         Ok(Self {
             grid,
             unknown,
-            llt,
+            symbolic,
+            factor,
             rows,
             base_rhs,
             lambda,
@@ -332,6 +425,7 @@ impl System {
     /// [`System::factor`]): back-substitution only.
     pub fn solve(&self, values: &[Point]) -> NodeMap {
         assert_eq!(values.len(), self.rows.len(), "one value per constraint");
+        let t0 = std::time::Instant::now();
         let mut rhs = self.base_rhs.clone();
         for (row, v) in self.rows.iter().zip(values) {
             let r = [v.x - row.known[0], v.y - row.known[1]];
@@ -340,7 +434,22 @@ impl System {
                 rhs[(u as usize, 1)] += self.lambda * w * r[1];
             }
         }
-        self.llt.solve_in_place(rhs.as_mut());
+        // x and y are independent right-hand sides: one per core.
+        let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.factor);
+        let solve_col = |col: faer::MatMut<'_, f64>| {
+            let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+            llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut mem));
+        };
+        let t1 = std::time::Instant::now();
+        let (cx, cy) = rhs.as_mut().split_at_col_mut(1);
+        rayon::join(|| solve_col(cx), || solve_col(cy));
+        if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
+            eprintln!(
+                "solve: rhs {:.1} ms, triangular {:.1} ms",
+                (t1 - t0).as_secs_f64() * 1e3,
+                t1.elapsed().as_secs_f64() * 1e3
+            );
+        }
         let mut map = NodeMap::identity(self.grid.clone());
         for (node, u) in self.unknown.iter().enumerate() {
             if let Some(u) = u {

@@ -1,0 +1,118 @@
+//! `restyle apply warp` and a pipeline `overlay → warp`, end to end.
+
+use restyle_tests::*;
+
+/// A 200×120 16-bit RGBA image with a horizontal dark line at y = 60.
+fn write_line_image(path: &std::path::Path) {
+    image::ImageBuffer::from_fn(200, 120, |_, y| {
+        if (58..=62).contains(&y) {
+            image::Rgba([1000u16, 1000, 1000, 65535])
+        } else {
+            image::Rgba([60000u16, 60000, 60000, 65535])
+        }
+    })
+    .save(path)
+    .unwrap();
+}
+
+const LINE: &str = r#"{"curves": [
+  {"id": "line", "label": "belt_line",
+   "source": [[20, 60.5], [80, 60.5], [120, 60.5], [180, 60.5]],
+   "target": [[20, 60.5], [80, 40.5], [120, 40.5], [180, 60.5]]}
+]}"#;
+
+fn dark(img: &image::ImageBuffer<image::Rgba<u16>, Vec<u16>>, x: u32, y: u32) -> bool {
+    img.get_pixel(x, y).0[0] < 20000
+}
+
+#[test]
+fn apply_warp_moves_the_line_onto_its_target() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out, saved) = (
+        d.path().join("in.png"),
+        d.path().join("c.json"),
+        d.path().join("out.png"),
+        d.path().join("out.json"),
+    );
+    write_line_image(&input);
+    std::fs::write(&curves, LINE).unwrap();
+    let r = run(restyle(home.path(), &[])
+        .args(["apply", "warp"])
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("--save-curves")
+        .arg(&saved)
+        .arg("-o")
+        .arg(&out));
+    r.expect_code(0);
+    let img = image::open(&out).unwrap();
+    assert_eq!(img.color(), image::ColorType::Rgba16);
+    let img = img.to_rgba16();
+    // The middle of the target curve: y = 40.5 + (the curve's bulge) ≈ 45.5.
+    let y_mid = 45;
+    assert!(dark(&img, 100, y_mid), "line moved up to its target");
+    assert!(!dark(&img, 100, 60), "old position is background now");
+    assert!(dark(&img, 20, 60) && dark(&img, 180, 60), "endpoints stay");
+    assert!(!dark(&img, 5, 5) && !dark(&img, 195, 115));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
+    assert_eq!(v["meta"]["folds"]["cells"], 0);
+    assert_eq!(v["curves"][0]["source"][1][1], 40.5, "source became target");
+    assert!(v["curves"][0].get("target").is_none());
+}
+
+#[test]
+fn pipeline_overlay_then_warp() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (input, curves, out, pipe) = (
+        d.path().join("in.png"),
+        d.path().join("c.json"),
+        d.path().join("out.png"),
+        d.path().join("p.toml"),
+    );
+    write_line_image(&input);
+    std::fs::write(&curves, LINE).unwrap();
+    std::fs::write(
+        &pipe,
+        "[[step]]\nfilter = \"overlay\"\nshow = \"source\"\ncontrol_polygon = false\nline_width = 3\n\n\
+         [[step]]\nfilter = \"warp\"\nsmoothness = \"biharmonic\"\ninterpolation = \"bicubic\"\n",
+    )
+    .unwrap();
+    run(restyle(home.path(), &[])
+        .arg("run")
+        .arg(&pipe)
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("-o")
+        .arg(&out))
+    .expect_code(0);
+    let img = image::open(&out).unwrap().to_rgba16();
+    // The blue overlay stroke drawn on the source curve was carried by the
+    // warp to the target curve.
+    let p = img.get_pixel(100, 45).0;
+    assert!(p[2] > p[0] + 10000, "blue stroke at the target: {p:?}");
+}
+
+#[test]
+fn bad_warp_parameter_lists_the_choices() {
+    let home = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("in.png");
+    write_line_image(&input);
+    let r = run(restyle(home.path(), &[])
+        .args(["apply", "warp"])
+        .arg(&input)
+        .arg("-o")
+        .arg(d.path().join("o.png"))
+        .arg("solver=fast"));
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("expected one of restyle | paper"),
+        "{}",
+        r.stderr
+    );
+}
