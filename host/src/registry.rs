@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 
 use abi_stable::library::{LibraryError, lib_header_from_path};
 use abi_stable::std_types::{RResult, RStr};
-use restyle_sdk::ffi::{self, FfiDocument, PluginModRef};
-use restyle_sdk::{Document, FilterDescriptor, Params};
+use restyle_sdk::ffi::{self, FfiDocument, MapSessionBox, PluginModRef};
+use restyle_sdk::plugin::NodeValues;
+use restyle_sdk::{Curve, Document, FilterDescriptor, Params, Point};
 
 use crate::error::{Error, Result};
 use crate::search_path::{Kind, files_with_suffix, search_path};
@@ -292,6 +293,83 @@ impl Registry {
         match result {
             RResult::ROk(out) => Document::try_from(out)
                 .map_err(|e| fail(format!("it returned an invalid document: {e}"))),
+            RResult::RErr(e) => Err(fail(e.into_string())),
+        }
+    }
+}
+
+/// A live preview map opened in a plugin: factored once for the source
+/// curves; each [`PreviewMap::update`] re-solves for new targets only.
+pub struct PreviewMap {
+    session: MapSessionBox,
+    filter: String,
+    plugin: String,
+}
+
+impl PreviewMap {
+    /// The forward map at the mesh nodes for these curves' targets.
+    pub fn update(&self, curves: &[Curve]) -> Result<NodeValues> {
+        let json = serde_json::to_string(curves).expect("curves serialise");
+        match self.session.update(RStr::from_str(&json)) {
+            RResult::ROk(m) => {
+                let v: Vec<Point> = m
+                    .values
+                    .chunks_exact(2)
+                    .map(|p| Point::new(p[0], p[1]))
+                    .collect();
+                if v.len() != m.xs.len() * m.ys.len() {
+                    return Err(Error::Filter {
+                        filter: self.filter.clone(),
+                        plugin: self.plugin.clone(),
+                        message: "its preview map has the wrong number of nodes".into(),
+                    });
+                }
+                Ok(NodeValues {
+                    xs: m.xs.into_vec(),
+                    ys: m.ys.into_vec(),
+                    values: v,
+                })
+            }
+            RResult::RErr(e) => Err(Error::Filter {
+                filter: self.filter.clone(),
+                plugin: self.plugin.clone(),
+                message: e.into_string(),
+            }),
+        }
+    }
+}
+
+impl Registry {
+    /// Open a preview map session of a filter for a `width × height` image
+    /// with these source curves (`params` resolved against its descriptor).
+    pub fn open_map(
+        &self,
+        id: &str,
+        width: u32,
+        height: u32,
+        curves: &[Curve],
+        params: &Params,
+    ) -> Result<PreviewMap> {
+        let (plugin, _) = self.find(id)?;
+        let fail = |message: String| Error::Filter {
+            filter: id.to_owned(),
+            plugin: plugin.display(),
+            message,
+        };
+        let open = plugin
+            .module
+            .open_map()
+            .ok_or_else(|| fail("its plugin predates preview maps; rebuild it".into()))?;
+        let request = serde_json::json!({
+            "width": width, "height": height, "curves": curves, "params": params,
+        })
+        .to_string();
+        match open(RStr::from_str(id), RStr::from_str(&request)) {
+            RResult::ROk(session) => Ok(PreviewMap {
+                session,
+                filter: id.to_owned(),
+                plugin: plugin.display(),
+            }),
             RResult::RErr(e) => Err(fail(e.into_string())),
         }
     }

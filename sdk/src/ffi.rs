@@ -107,6 +107,31 @@ pub trait HostApi: Sync {
     fn log(&self, level: u8, message: RStr<'_>);
 }
 
+/// Forward-map values at the nodes of a rectilinear mesh, across the ABI.
+#[repr(C)]
+#[derive(StableAbi, Debug)]
+pub struct FfiNodeMap {
+    /// Column positions.
+    pub xs: RVec<f64>,
+    /// Row positions.
+    pub ys: RVec<f64>,
+    /// Mapped position of node `j * xs.len() + i`, as x, y pairs.
+    pub values: RVec<f64>,
+}
+
+/// A preview map session a plugin keeps for the host: factored once for
+/// the source curves, then updated for each new set of targets.
+#[sabi_trait]
+pub trait MapSession: Send + Sync {
+    /// The forward map for new targets: `curves_json` is a JSON array of
+    /// curves (the curves-file form) whose `target`s are the new shapes.
+    #[sabi(last_prefix_field)]
+    fn update(&self, curves_json: RStr<'_>) -> RResult<FfiNodeMap, RString>;
+}
+
+/// An owned map session across the ABI.
+pub type MapSessionBox = MapSession_TO<'static, abi_stable::std_types::RBox<()>>;
+
 /// The host services as passed to a plugin call.
 pub type HostRef<'a> = HostApi_TO<'a, abi_stable::sabi_types::RRef<'a, ()>>;
 
@@ -136,6 +161,11 @@ pub struct PluginMod {
         params_json: RStr<'_>,
         host: HostRef<'_>,
     ) -> RResult<FfiDocument, RString>,
+    /// Open a preview map session for filter `filter` (appended in sdk
+    /// 0.1; reads as absent from libraries that predate it).
+    /// `request_json`: `{"width", "height", "curves", "params"}`.
+    pub open_map:
+        extern "C" fn(filter: RStr<'_>, request_json: RStr<'_>) -> RResult<MapSessionBox, RString>,
 }
 
 impl RootModule for PluginModRef {

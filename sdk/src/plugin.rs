@@ -5,9 +5,11 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use abi_stable::std_types::{RResult, RStr, RString};
 
+use crate::curves::Curve;
 use crate::descriptor::{FilterDescriptor, Params};
 use crate::document::Document;
 use crate::ffi::{FfiDocument, HostRef};
+use crate::geometry::Point;
 
 /// Any error a filter returns; its text reaches the user.
 pub type Error = Box<dyn std::error::Error + Send + Sync>;
@@ -27,6 +29,38 @@ pub trait Plugin: Send + Sync + 'static {
         params: &Params,
         host: &Host<'_>,
     ) -> Result<Document, Error>;
+
+    /// A preview map service for filter `filter` on a `width × height`
+    /// image with these (source) curves, if the filter offers one. The
+    /// default offers none.
+    fn open_map(
+        &self,
+        filter: &str,
+        width: u32,
+        height: u32,
+        curves: &[Curve],
+        params: &Params,
+    ) -> Result<Box<dyn MapService>, Error> {
+        let _ = (width, height, curves, params);
+        Err(format!("filter \"{filter}\" offers no preview map").into())
+    }
+}
+
+/// Mesh node positions and where a map sends them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeValues {
+    /// Column positions.
+    pub xs: Vec<f64>,
+    /// Row positions.
+    pub ys: Vec<f64>,
+    /// Mapped position of node `j * xs.len() + i`.
+    pub values: Vec<Point>,
+}
+
+/// A live preview map: source curves fixed at opening, targets streamed.
+pub trait MapService: Send + Sync {
+    /// The forward map for these curves' current targets.
+    fn update(&self, curves: &[Curve]) -> Result<NodeValues, Error>;
 }
 
 /// Log levels of [`Host::log`].
@@ -121,7 +155,63 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 #[doc(hidden)]
 pub mod __private {
     use super::*;
+    use crate::ffi::{FfiNodeMap, MapSession, MapSession_TO, MapSessionBox};
     pub use abi_stable;
+
+    struct Session(Box<dyn MapService>);
+
+    impl MapSession for Session {
+        fn update(&self, curves_json: RStr<'_>) -> RResult<FfiNodeMap, RString> {
+            let run = || -> Result<FfiNodeMap, String> {
+                let curves: Vec<Curve> = serde_json::from_str(curves_json.as_str())
+                    .map_err(|e| format!("bad curves from host: {e}"))?;
+                crate::curves::validate_curves(&curves)?;
+                let nv = self.0.update(&curves).map_err(|e| e.to_string())?;
+                Ok(FfiNodeMap {
+                    xs: nv.xs.into(),
+                    ys: nv.ys.into(),
+                    values: nv.values.iter().flat_map(|p| [p.x, p.y]).collect(),
+                })
+            };
+            match catch_unwind(AssertUnwindSafe(run)) {
+                Ok(Ok(m)) => RResult::ROk(m),
+                Ok(Err(e)) => RResult::RErr(e.into()),
+                Err(p) => RResult::RErr(format!("plugin panicked: {}", panic_text(&*p)).into()),
+            }
+        }
+    }
+
+    /// `open_map` entry point: every panic becomes an error.
+    pub fn open_map(
+        plugin: &dyn Plugin,
+        filter: RStr<'_>,
+        request_json: RStr<'_>,
+    ) -> RResult<MapSessionBox, RString> {
+        #[derive(serde::Deserialize)]
+        struct Request {
+            width: u32,
+            height: u32,
+            curves: Vec<Curve>,
+            params: Params,
+        }
+        let run = || -> Result<MapSessionBox, String> {
+            let r: Request = serde_json::from_str(request_json.as_str())
+                .map_err(|e| format!("bad map request from host: {e}"))?;
+            crate::curves::validate_curves(&r.curves)?;
+            let service = plugin
+                .open_map(filter.as_str(), r.width, r.height, &r.curves, &r.params)
+                .map_err(|e| e.to_string())?;
+            Ok(MapSession_TO::from_value(
+                Session(service),
+                abi_stable::sabi_trait::TD_Opaque,
+            ))
+        };
+        match catch_unwind(AssertUnwindSafe(run)) {
+            Ok(Ok(s)) => RResult::ROk(s),
+            Ok(Err(e)) => RResult::RErr(e.into()),
+            Err(p) => RResult::RErr(format!("plugin panicked: {}", panic_text(&*p)).into()),
+        }
+    }
 
     /// `describe` entry point: every panic becomes an error.
     pub fn describe(plugin: &dyn Plugin) -> RResult<RString, RString> {
@@ -210,6 +300,13 @@ macro_rules! __export_plugin_with_abi {
                 $crate::plugin::__private::apply(__plugin(), filter, doc, params, host)
             }
 
+            extern "C" fn __open_map(
+                filter: RStr<'_>,
+                request: RStr<'_>,
+            ) -> RResult<$crate::ffi::MapSessionBox, RString> {
+                $crate::plugin::__private::open_map(__plugin(), filter, request)
+            }
+
             fn __root() -> $crate::ffi::PluginModRef {
                 $crate::ffi::PluginMod {
                     abi_version: $abi,
@@ -217,6 +314,7 @@ macro_rules! __export_plugin_with_abi {
                     version: RStr::from_str(env!("CARGO_PKG_VERSION")),
                     describe: __describe,
                     apply: __apply,
+                    open_map: __open_map,
                 }
                 .leak_into_prefix()
             }

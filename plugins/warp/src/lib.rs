@@ -18,6 +18,8 @@
 //! 4. [`resample`] evaluates F per pixel and reads the source image there,
 //!    and counts fold-overs.
 //! 5. [`warp`] ties them together; [`WarpPlugin`] is the exported plugin.
+//! 6. [`preview`] is the map service for live previews: the forward map,
+//!    factored once for the source curves, re-solved per target edit.
 //!
 //! [`scene`] holds the synthetic scenes and metrics the tests and the
 //! benchmark (`cargo run --release -p restyle-warp --bin warp-bench`) share.
@@ -25,6 +27,7 @@
 pub mod correspondence;
 pub mod mesh;
 pub mod paper;
+pub mod preview;
 pub mod resample;
 pub mod scene;
 pub mod solve;
@@ -33,7 +36,8 @@ pub mod warp;
 #[cfg(test)]
 mod tests;
 
-use restyle_sdk::{Document, Error, FilterDescriptor, Host, ParamSpec, Params, Plugin};
+use restyle_sdk::plugin::{MapService, NodeValues};
+use restyle_sdk::{Curve, Document, Error, FilterDescriptor, Host, ParamSpec, Params, Plugin};
 
 pub use warp::{Options, Report, Solver, warp_document};
 
@@ -137,6 +141,47 @@ impl Plugin for WarpPlugin {
             host.warn(w);
         }
         Ok(doc)
+    }
+
+    fn open_map(
+        &self,
+        filter: &str,
+        width: u32,
+        height: u32,
+        curves: &[Curve],
+        params: &Params,
+    ) -> Result<Box<dyn MapService>, Error> {
+        if filter != "warp" {
+            return Err(format!("restyle-warp has no filter \"{filter}\"").into());
+        }
+        let o = Options::from_params(params);
+        let map = preview::ForwardMap::new(
+            curves,
+            width as f64,
+            height as f64,
+            o.mesh_step,
+            o.smoothness,
+            o.arc_step,
+        )?;
+        Ok(Box::new(Preview(map)))
+    }
+}
+
+/// The map service handed to the host's preview.
+struct Preview(preview::ForwardMap);
+
+impl MapService for Preview {
+    fn update(&self, curves: &[Curve]) -> Result<NodeValues, Error> {
+        let targets: Vec<_> = curves
+            .iter()
+            .filter_map(|c| c.target.clone().map(|t| (c.id.clone(), t)))
+            .collect();
+        let map = self.0.update(&targets)?;
+        Ok(NodeValues {
+            xs: map.grid.xs,
+            ys: map.grid.ys,
+            values: map.values,
+        })
     }
 }
 

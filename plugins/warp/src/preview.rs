@@ -1,0 +1,171 @@
+//! The preview's map service: the FORWARD map (source → warped) on a mesh
+//! over the source image, for a stream of target edits.
+//!
+//! While a user drags a target curve, the source curves do not move. The
+//! constraint positions are therefore fixed points on the source curves
+//! (sampled once by arc length), and only their values — the target points
+//! at the same normalised arc length — change. The matrix depends only on
+//! the positions, so it is factored once in [`ForwardMap::new`] and each
+//! [`ForwardMap::update`] is a back-substitution. Rasterising the
+//! forward-mapped mesh as textured triangles inverts it for display; the
+//! final render uses the exact inverse map of [`crate::warp`].
+
+use restyle_sdk::Curve;
+use restyle_sdk::geometry::{ArcSample, BezierChain, Point};
+
+use crate::mesh::{Grid, crowded};
+use crate::solve::{NodeMap, Smoothness, System};
+
+struct Track {
+    id: String,
+    fixed: bool,
+    source: BezierChain,
+    /// Normalised arc length of each of this curve's constraint points.
+    fractions: Vec<f64>,
+}
+
+/// A factored forward map for fixed source curves.
+pub struct ForwardMap {
+    system: System,
+    tracks: Vec<Track>,
+}
+
+fn fractions(samples: &[ArcSample]) -> Vec<f64> {
+    let total = samples.last().map_or(0.0, |s| s.arc);
+    samples
+        .iter()
+        .map(|s| if total > 0.0 { s.arc / total } else { 0.0 })
+        .collect()
+}
+
+/// Point at normalised arc length `u` of a chain (fine table + lookup).
+fn at_fraction(chain: &BezierChain, table: &[ArcSample], u: f64) -> Point {
+    let total = table.last().map_or(0.0, |s| s.arc);
+    if total <= 0.0 {
+        return chain.start();
+    }
+    let s = u * total;
+    let k = table
+        .partition_point(|a| a.arc < s)
+        .clamp(1, table.len() - 1);
+    let (a, b) = (table[k - 1], table[k]);
+    let f = if b.arc > a.arc {
+        (s - a.arc) / (b.arc - a.arc)
+    } else {
+        0.0
+    };
+    chain.eval(a.param + (b.param - a.param) * f)
+}
+
+impl ForwardMap {
+    /// Factor the forward map for these source curves on a
+    /// `width × height` image.
+    pub fn new(
+        curves: &[Curve],
+        width: f64,
+        height: f64,
+        mesh_step: f64,
+        smoothness: Smoothness,
+        arc_step: f64,
+    ) -> Result<Self, String> {
+        let mut tracks = Vec::new();
+        let mut positions = Vec::new();
+        for c in curves {
+            c.validate().map_err(|e| e.to_string())?;
+            let samples = c.source.sample_by_arc_step(arc_step);
+            let inside = |p: Point| p.x >= 0.0 && p.y >= 0.0 && p.x <= width && p.y <= height;
+            let (pos, fr): (Vec<Point>, Vec<f64>) = samples
+                .iter()
+                .zip(fractions(&samples))
+                .filter(|(s, _)| inside(s.point))
+                .map(|(s, f)| (s.point, f))
+                .unzip();
+            positions.extend(pos);
+            tracks.push(Track {
+                id: c.id.clone(),
+                fixed: c.fixed,
+                source: c.source.clone(),
+                fractions: fr,
+            });
+        }
+        let grid = Grid::new(
+            width,
+            height,
+            mesh_step,
+            &crowded(positions.iter().map(|p| p.x), 1.0),
+            &crowded(positions.iter().map(|p| p.y), 1.0),
+        );
+        let system = System::factor(grid, &positions, smoothness)?;
+        Ok(Self { system, tracks })
+    }
+
+    /// The mesh the map lives on.
+    pub fn grid(&self) -> &Grid {
+        self.system.grid()
+    }
+
+    /// Forward map at every node for new targets (`(curve id, target)`);
+    /// curves not named, and fixed curves, stay where they are.
+    pub fn update(&self, targets: &[(String, BezierChain)]) -> Result<NodeMap, String> {
+        let mut values = Vec::new();
+        for t in &self.tracks {
+            let target = if t.fixed {
+                None
+            } else {
+                targets.iter().find(|(id, _)| *id == t.id).map(|(_, c)| c)
+            };
+            match target {
+                None => {
+                    let table = t.source.sample_by_arc_step(0.5);
+                    values.extend(
+                        t.fractions
+                            .iter()
+                            .map(|&u| at_fraction(&t.source, &table, u)),
+                    );
+                }
+                Some(c) => {
+                    c.validate()
+                        .map_err(|e| format!("target of curve \"{}\": {e}", t.id))?;
+                    let table = c.sample_by_arc_step(0.5);
+                    values.extend(t.fractions.iter().map(|&u| at_fraction(c, &table, u)));
+                }
+            }
+        }
+        Ok(self.system.solve(&values))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(pts: &[(f64, f64)]) -> BezierChain {
+        BezierChain::new(pts.iter().map(|&(x, y)| Point::new(x, y)).collect()).unwrap()
+    }
+
+    #[test]
+    fn forward_map_sends_source_curve_to_target_and_matches_a_fresh_solve() {
+        let src = chain(&[(20.0, 50.0), (60.0, 50.0), (100.0, 50.0), (140.0, 50.0)]);
+        let curves = vec![Curve::new("a", src.clone())];
+        let fm = ForwardMap::new(&curves, 160.0, 100.0, 4.0, Smoothness::Harmonic, 0.5).unwrap();
+        for lift in [5.0, 12.0, 20.0] {
+            let tgt = chain(&[
+                (20.0, 50.0),
+                (60.0, 50.0 - lift),
+                (100.0, 50.0 - lift),
+                (140.0, 50.0),
+            ]);
+            let map = fm.update(&[("a".into(), tgt.clone())]).unwrap();
+            // Points of the source curve land on the target curve.
+            let mid = map.eval(src.eval(0.5));
+            assert!(mid.distance(tgt.eval(0.5)) < 0.05, "{mid:?}");
+            let fresh = ForwardMap::new(&curves, 160.0, 100.0, 4.0, Smoothness::Harmonic, 0.5)
+                .unwrap()
+                .update(&[("a".into(), tgt)])
+                .unwrap();
+            for (p, q) in map.values.iter().zip(&fresh.values) {
+                assert!(p.distance(*q) < 1e-9);
+            }
+        }
+    }
+}
