@@ -113,7 +113,12 @@ impl CurvesFile {
     /// Parse and validate. Syntax errors carry line and column; shape errors
     /// name the curve and field.
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let file: CurvesFile = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let file: CurvesFile = serde_json::from_str(text).map_err(|e| {
+            match curve_before(text, e.line(), e.column()) {
+                Some(id) => format!("{e} (in curve \"{id}\")"),
+                None => e.to_string(),
+            }
+        })?;
         validate_curves(&file.curves)?;
         Ok(file)
     }
@@ -124,6 +129,26 @@ impl CurvesFile {
         s.push('\n');
         s
     }
+}
+
+/// The id of the curve whose text holds position (line, column), if any:
+/// so a syntax error (a `NaN` written by Python's json module, a number too
+/// large for a double) names the curve it is in.
+fn curve_before(text: &str, line: usize, column: usize) -> Option<String> {
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let end = (start + column).min(text.len());
+    let before = text.get(..end)?;
+    let key = before.rfind("\"id\"")?;
+    let rest = before[key + 4..]
+        .trim_start()
+        .strip_prefix(':')?
+        .trim_start();
+    let rest = rest.strip_prefix('"')?;
+    Some(rest[..rest.find('"')?].to_owned())
 }
 
 #[cfg(test)]
@@ -166,12 +191,24 @@ mod tests {
     }
 
     #[test]
-    fn overflowing_number_has_position() {
+    fn overflowing_number_and_nan_name_position_and_curve() {
         let err = CurvesFile::from_json(
             r#"{"curves":[{"id":"arch","source":[[0,0],[1e999,1],[2,2],[3,3]]}]}"#,
         )
         .unwrap_err();
-        assert!(err.contains("line 1 column"), "{err}");
+        assert!(
+            err.contains("line 1 column") && err.contains("curve \"arch\""),
+            "{err}"
+        );
+        // What Python's json.dump writes for float('nan').
+        let err = CurvesFile::from_json(
+            "{\"curves\": [\n {\"id\": \"a\", \"source\": [[0,0],[1,1],[2,2],[3,3]]},\n {\"id\": \"roof\", \"source\": [[0, NaN]]}]}",
+        )
+        .unwrap_err();
+        assert!(
+            err.contains("line 3") && err.contains("curve \"roof\""),
+            "{err}"
+        );
     }
 
     #[test]

@@ -21,6 +21,13 @@ pub enum Interpolation {
 /// Displacement (px) below which a pixel counts as not moved.
 const STILL: f64 = 1e-3;
 
+/// `x.floor()` as an integer without the libm call baseline x86-64 makes
+/// of `floor` (no SSE4.1), which dominated the per-pixel loop.
+fn floor(x: f64) -> isize {
+    let t = x as isize;
+    if (t as f64) > x { t - 1 } else { t }
+}
+
 /// Cell index and fraction for each pixel centre along one axis.
 fn axis_cells(lines: &[f64], n: u32) -> Vec<(usize, f64)> {
     (0..n)
@@ -64,12 +71,14 @@ trait Sample: Copy + Send + Sync {
     fn from_f(v: f32, max: f32) -> Self;
 }
 
+// `+ 0.5` then truncation rounds the non-negative clamped value: cheaper
+// than `round()` in the per-sample loop.
 impl Sample for u8 {
     fn to_f(self) -> f32 {
         self as f32
     }
     fn from_f(v: f32, max: f32) -> Self {
-        v.round().clamp(0.0, max) as u8
+        (v.clamp(0.0, max) + 0.5) as u8
     }
 }
 
@@ -78,7 +87,7 @@ impl Sample for u16 {
         self as f32
     }
     fn from_f(v: f32, max: f32) -> Self {
-        v.round().clamp(0.0, max) as u16
+        (v.clamp(0.0, max) + 0.5) as u16
     }
 }
 
@@ -101,11 +110,13 @@ fn warp_buffer<T: Sample, const CH: usize>(
         .zip(cy.par_iter())
         .enumerate()
         .for_each(|(y, (row, &(j, ty)))| {
+            // The map along this pixel row at every grid column, once; each
+            // pixel is then one interpolation between two of these.
+            let line: Vec<Point> = (0..nx)
+                .map(|i| v[j * nx + i] * (1.0 - ty) + v[(j + 1) * nx + i] * ty)
+                .collect();
             for (x, &(i, tx)) in cx.iter().enumerate() {
-                let n = j * nx + i;
-                let top = v[n] * (1.0 - tx) + v[n + 1] * tx;
-                let bot = v[n + nx] * (1.0 - tx) + v[n + nx + 1] * tx;
-                let s = top * (1.0 - ty) + bot * ty;
+                let s = line[i] * (1.0 - tx) + line[i + 1] * tx;
                 // Pixel-index coordinates: the centre of pixel k is k + 0.5.
                 let (fx, fy) = (s.x - 0.5, s.y - 0.5);
                 let o = x * CH;
@@ -117,9 +128,8 @@ fn warp_buffer<T: Sample, const CH: usize>(
                     dst.copy_from_slice(&src[i..i + CH]);
                     continue;
                 }
-                let (x0, y0) = (fx.floor(), fy.floor());
-                let (ax, ay) = ((fx - x0) as f32, (fy - y0) as f32);
-                let (x0, y0) = (x0 as isize, y0 as isize);
+                let (x0, y0) = (floor(fx), floor(fy));
+                let (ax, ay) = ((fx - x0 as f64) as f32, (fy - y0 as f64) as f32);
                 let mut acc = [0f32; CH];
                 match interp {
                     Interpolation::Bilinear if x0 >= 0 && y0 >= 0 && x0 + 1 < wi && y0 + 1 < hi => {
