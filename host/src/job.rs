@@ -207,7 +207,7 @@ pub fn run_batch(
                 let files = batch_files(input, opts);
                 let bar_for_logs = bar.clone();
                 let make = move |label: &str| {
-                    Services::new(label, verbosity).with_bar(bar_for_logs.clone())
+                    Services::new(label, verbosity).with_message_bar(bar_for_logs.clone())
                 };
                 // A bug in the host must not end the other files either.
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {

@@ -38,6 +38,9 @@ pub struct Services {
     label: String,
     verbosity: Verbosity,
     bar: Option<ProgressBar>,
+    /// Whether filter progress moves the bar (one file) or only its
+    /// message (a batch, whose bar counts files).
+    bar_tracks_progress: bool,
     cancel: Arc<AtomicBool>,
 }
 
@@ -48,6 +51,7 @@ impl Services {
             label: label.into(),
             verbosity,
             bar: None,
+            bar_tracks_progress: false,
             cancel: Arc::new(AtomicBool::new(false)),
         }
     }
@@ -55,6 +59,15 @@ impl Services {
     /// Show the filter's progress on this bar (positions 0..=1000).
     pub fn with_bar(mut self, bar: ProgressBar) -> Self {
         self.bar = Some(bar);
+        self.bar_tracks_progress = true;
+        self
+    }
+
+    /// Show the filter's progress only as this bar's message (the bar's
+    /// position belongs to someone else, e.g. a batch's file count).
+    pub fn with_message_bar(mut self, bar: ProgressBar) -> Self {
+        self.bar = Some(bar);
+        self.bar_tracks_progress = false;
         self
     }
 
@@ -86,7 +99,9 @@ impl Services {
 impl HostApi for Services {
     fn progress(&self, fraction: f32, message: RStr<'_>) {
         if let Some(b) = &self.bar {
-            b.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+            if self.bar_tracks_progress {
+                b.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+            }
             b.set_message(format!("{}: {}", self.label, message.as_str()));
         }
     }
