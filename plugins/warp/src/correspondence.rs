@@ -20,8 +20,9 @@ pub struct Pair {
     pub source: Point,
 }
 
-/// Point at normalised arc length `u` in `[0, 1]` of a sampled chain.
-fn at_fraction(chain: &BezierChain, samples: &[ArcSample], u: f64) -> Point {
+/// Point at normalised arc length `u` in `[0, 1]` of a chain, given its
+/// arc samples.
+pub(crate) fn at_fraction(chain: &BezierChain, samples: &[ArcSample], u: f64) -> Point {
     let total = samples.last().map_or(0.0, |s| s.arc);
     if total <= 0.0 {
         return chain.start();

@@ -13,6 +13,7 @@
 use restyle_sdk::Curve;
 use restyle_sdk::geometry::{ArcSample, BezierChain, Point};
 
+use crate::correspondence::at_fraction;
 use crate::mesh::{Grid, crowded};
 use crate::solve::{NodeMap, Smoothness, System};
 
@@ -36,25 +37,6 @@ fn fractions(samples: &[ArcSample]) -> Vec<f64> {
         .iter()
         .map(|s| if total > 0.0 { s.arc / total } else { 0.0 })
         .collect()
-}
-
-/// Point at normalised arc length `u` of a chain (fine table + lookup).
-fn at_fraction(chain: &BezierChain, table: &[ArcSample], u: f64) -> Point {
-    let total = table.last().map_or(0.0, |s| s.arc);
-    if total <= 0.0 {
-        return chain.start();
-    }
-    let s = u * total;
-    let k = table
-        .partition_point(|a| a.arc < s)
-        .clamp(1, table.len() - 1);
-    let (a, b) = (table[k - 1], table[k]);
-    let f = if b.arc > a.arc {
-        (s - a.arc) / (b.arc - a.arc)
-    } else {
-        0.0
-    };
-    chain.eval(a.param + (b.param - a.param) * f)
 }
 
 impl ForwardMap {
