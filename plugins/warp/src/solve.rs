@@ -16,7 +16,7 @@ use faer::perm::Perm;
 use faer::sparse::linalg::cholesky::{
     SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
 };
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use restyle_sdk::Point;
 
@@ -128,11 +128,16 @@ impl Stencil {
         if n == 0 { 1.0 } else { s / n as f64 }
     }
 
-    /// Lower triangle as triplets over unknowns.
-    fn triplets(&self, unknown: &[Option<u32>]) -> Vec<Triplet<usize, usize, f64>> {
+    /// Lower triangle over the unknowns, in compressed-column form. Unknowns
+    /// are numbered in node order, so each column's rows come out sorted
+    /// and unique: no sort, no duplicate merging.
+    fn lower_csc(&self, unknown: &[Option<u32>], n: usize) -> SparseColMat<usize, f64> {
         let r = self.reach as isize;
-        let mut out = Vec::with_capacity(self.slots.len() / 2);
         let rows = unknown.len() / self.nx;
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(self.slots.len() / 2);
+        let mut values = Vec::with_capacity(self.slots.len() / 2);
+        col_ptr.push(0usize);
         for (a, ua) in unknown.iter().enumerate() {
             let Some(ua) = *ua else { continue };
             let (ai, aj) = ((a % self.nx) as isize, (a / self.nx) as isize);
@@ -150,12 +155,15 @@ impl Stencil {
                     if let Some(ub) = unknown[b]
                         && ub >= ua
                     {
-                        out.push(Triplet::new(ub as usize, ua as usize, v));
+                        row_idx.push(ub as usize);
+                        values.push(v);
                     }
                 }
             }
+            col_ptr.push(row_idx.len());
         }
-        out
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        SparseColMat::new(symbolic, values)
     }
 }
 
@@ -201,7 +209,9 @@ fn nested_dissection(grid: &Grid, unknown: &[Option<u32>], sep: usize) -> Vec<us
         }
         fn rec(&mut self, i0: usize, i1: usize, j0: usize, j1: usize) {
             let (w, h) = (i1 - i0, j1 - j0);
-            if w * h <= 256 || w.max(h) <= 2 * self.sep + 2 {
+            // Small leaves: measured 5.2 M factor entries at 16 nodes
+            // against 6.6 M at 256 on the 1500 × 1000 benchmark grid.
+            if w * h <= 16 || w.max(h) <= 2 * self.sep + 2 {
                 self.push_box(i0, i1, j0, j1);
             } else if w >= h {
                 let m = i0 + (w - self.sep) / 2;
@@ -359,9 +369,7 @@ impl System {
         if n == 0 {
             return Err("the image is too small for a warp mesh (no interior nodes)".into());
         }
-        let triplets = k.triplets(&unknown);
-        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-            .map_err(|e| format!("cannot assemble the warp system: {e:?}"))?;
+        let mat = k.lower_csc(&unknown, n);
         let t_assembled = std::time::Instant::now();
         let order = nested_dissection(&grid, &unknown, reach);
         let mut inverse = vec![0usize; n];
@@ -398,7 +406,7 @@ impl System {
         if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
             eprintln!(
                 "warp: {n} unknowns, {} entries, factor {} values; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
-                triplets.len(),
+                mat.compute_nnz(),
                 factor.len(),
                 (t_assembled - t_start).as_secs_f64() * 1e3,
                 (t_symbolic - t_assembled).as_secs_f64() * 1e3,
