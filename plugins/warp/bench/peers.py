@@ -66,8 +66,7 @@ def correspondences(curves, spacing, width, height, border_step):
 def read_ramp(path):
     import cv2
 
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)  # BGR, uint16
-    return img
+    return cv2.imread(path, cv2.IMREAD_UNCHANGED)  # BGR order, uint16; written back the same way
 
 
 def write(path, img):
@@ -97,7 +96,7 @@ def run_imagemagick(scene, curves, w, h, out):
 
 def run_tps(scene, curves, w, h, out):
     from scipy.interpolate import RBFInterpolator
-    from scipy.ndimage import zoom
+    from scipy.ndimage import map_coordinates
 
     ramp = read_ramp(os.path.join(scene, "ramp.png"))
     src, dst = correspondences(curves, 4.0, w, h, 50.0)
@@ -110,15 +109,12 @@ def run_tps(scene, curves, w, h, out):
     # Bilinear upsampling of the coarse map to pixel centres.
     px = (np.arange(w) + 0.5) / step
     py = (np.arange(h) + 0.5) / step
-    from scipy.ndimage import map_coordinates
-
     yy, xx = np.meshgrid(py, px, indexing="ij")
     map_x = map_coordinates(coarse[..., 0], [yy, xx], order=1)
     map_y = map_coordinates(coarse[..., 1], [yy, xx], order=1)
     warped = remap(ramp, map_x, map_y)
     t_end = time.perf_counter()
     write(out, warped)
-    del zoom
     return {"solve_ms": (t_solve - t) * 1e3, "resample_ms": (t_end - t_solve) * 1e3, "total_ms": (t_end - t) * 1e3, "points": len(src), "note": "map on a 4 px grid, upsampled"}
 
 

@@ -17,7 +17,6 @@ use std::time::Instant;
 
 use restyle_sdk::geometry::Point;
 use restyle_sdk::{Curve, CurvesFile, Document, Host, Image, Pixels};
-use restyle_warp::resample::Interpolation;
 use restyle_warp::scene::{
     character_lines, coordinate_ramp, curve_fidelity, mean_max, ramp_lookup,
 };
@@ -336,7 +335,6 @@ fn main() {
         .position(|a| a == "--out")
         .map(|i| PathBuf::from(&args[i + 1]))
         .unwrap_or_else(|| PathBuf::from("target/warp-bench"));
-    let _ = Interpolation::Bilinear;
     println!(
         "| scene | method | fidelity mean px | fidelity max px | border drift px | far-field mean px | folded px | solve ms | resample ms | total ms | peak MiB |"
     );
