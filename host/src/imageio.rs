@@ -99,7 +99,9 @@ fn to_dynamic(img: &Image) -> DynamicImage {
     }
 }
 
-fn format_for(path: &Path) -> Result<ImageFormat> {
+/// The format an output path's extension names, or an error listing the
+/// supported ones.
+pub fn output_format(path: &Path) -> Result<ImageFormat> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -125,7 +127,7 @@ fn format_for(path: &Path) -> Result<ImageFormat> {
 /// Write an image atomically, in the format its extension names. Returns
 /// notes on what the format could not hold (alpha, 16 bits), for the user.
 pub fn write_image(path: &Path, img: &Image) -> Result<Vec<String>> {
-    let format = format_for(path)?;
+    let format = output_format(path)?;
     let mut notes = Vec::new();
     let mut d = to_dynamic(img);
     match format {

@@ -11,7 +11,7 @@ use restyle_sdk::Document;
 use crate::curves_file::{read_curves, write_curves};
 use crate::error::{Error, Result};
 use crate::files::{ensure_parent, refuse_overwriting_inputs, same_file};
-use crate::imageio::{is_image_path, read_image, write_image};
+use crate::imageio::{is_image_path, output_format, read_image, write_image};
 use crate::pipeline::Plan;
 use crate::registry::Registry;
 use crate::services::{Services, Verbosity};
@@ -46,16 +46,8 @@ impl JobFiles {
                 )));
             }
         }
-        if !is_image_path(&self.output) {
-            return Err(Error::Encode {
-                path: self.output.clone(),
-                message: format!(
-                    "unknown output extension: expected one of {}",
-                    crate::imageio::WRITABLE.join(", ")
-                ),
-            });
-        }
-        Ok(())
+        // Refused before any work, not after the filters ran.
+        output_format(&self.output).map(|_| ())
     }
 }
 

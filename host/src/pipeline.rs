@@ -15,7 +15,7 @@ use serde_json::Value;
 
 use crate::error::{Error, Result};
 use crate::registry::Registry;
-use crate::services::{Services, Verbosity};
+use crate::services::Services;
 
 /// One checked step.
 #[derive(Clone, Debug)]
@@ -166,9 +166,4 @@ impl Plan {
         }
         Ok(doc)
     }
-}
-
-/// Services with no progress display.
-pub fn plain_services(verbosity: Verbosity) -> impl Fn(&str) -> Services {
-    move |label| Services::new(label, verbosity)
 }

@@ -28,7 +28,7 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| root().join("target"))
 }
 
-/// `name = "..."` of every package directly under `dir`, with its folder.
+/// `name = "..."` of every cdylib package directly under `dir`, sorted.
 fn packages_under(dir: &Path) -> Vec<String> {
     let Ok(rd) = std::fs::read_dir(dir) else {
         return Vec::new();

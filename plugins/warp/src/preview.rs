@@ -20,9 +20,10 @@ use crate::solve::{NodeMap, Smoothness, System};
 struct Track {
     id: String,
     fixed: bool,
-    source: BezierChain,
     /// Normalised arc length of each of this curve's constraint points.
     fractions: Vec<f64>,
+    /// The constraint values while the curve is not moved (its own points).
+    rest: Vec<Point>,
 }
 
 /// A factored forward map for fixed source curves.
@@ -62,12 +63,12 @@ impl ForwardMap {
                 .filter(|(s, _)| inside(s.point))
                 .map(|(s, f)| (s.point, f))
                 .unzip();
-            positions.extend(pos);
+            positions.extend(pos.iter().copied());
             tracks.push(Track {
                 id: c.id.clone(),
                 fixed: c.fixed,
-                source: c.source.clone(),
                 fractions: fr,
+                rest: pos,
             });
         }
         let grid = Grid::new(
@@ -97,14 +98,7 @@ impl ForwardMap {
                 targets.iter().find(|(id, _)| *id == t.id).map(|(_, c)| c)
             };
             match target {
-                None => {
-                    let table = t.source.sample_by_arc_step(0.5);
-                    values.extend(
-                        t.fractions
-                            .iter()
-                            .map(|&u| at_fraction(&t.source, &table, u)),
-                    );
-                }
+                None => values.extend_from_slice(&t.rest),
                 Some(c) => {
                     c.validate()
                         .map_err(|e| format!("target of curve \"{}\": {e}", t.id))?;
