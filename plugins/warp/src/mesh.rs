@@ -17,11 +17,14 @@ pub struct Grid {
 /// How many curve points must share a pixel column (row) to add a line there.
 pub const REFINE_COUNT: usize = 10;
 
-fn lines(size: f64, step: f64, extra: &[f64], min_gap: f64) -> Vec<f64> {
-    let n = (size / step).ceil().max(1.0) as usize;
-    let mut v: Vec<f64> = (0..n).map(|i| i as f64 * step).collect();
+fn lines(size: f64, step: f64, extra: &[f64], min_gap: f64, centred: bool) -> Vec<f64> {
+    let offset = if centred { 0.5 } else { 0.0 };
+    let n = ((size - offset) / step).ceil().max(1.0) as usize;
+    let mut v: Vec<f64> = (0..n).map(|i| offset + i as f64 * step).collect();
+    v.push(0.0);
     v.push(size);
     for &e in extra {
+        let e = if centred { e.floor() + 0.5 } else { e };
         if e > 0.0 && e < size {
             v.push(e);
         }
@@ -76,11 +79,27 @@ pub fn crowded(coords: impl Iterator<Item = f64>, bucket: f64) -> Vec<f64> {
 
 impl Grid {
     /// A grid of step `r` over `width × height`, with extra lines.
+    /// Lines at multiples of `r` (pixel edges): the paper's layout.
     pub fn new(width: f64, height: f64, r: f64, extra_x: &[f64], extra_y: &[f64]) -> Self {
         let gap = (r * 0.25).max(0.5);
         Self {
-            xs: lines(width, r, extra_x, gap),
-            ys: lines(height, r, extra_y, gap),
+            xs: lines(width, r, extra_x, gap, false),
+            ys: lines(height, r, extra_y, gap, false),
+        }
+    }
+
+    /// Every line through pixel centres (0.5 + k·r, extra lines snapped to
+    /// the nearest centre), plus the image edges. Each square between four
+    /// neighbouring pixel centres then lies inside one mesh cell, where the
+    /// map is bilinear — so reading the warped image bilinearly between pixel
+    /// centres reproduces the map exactly instead of cutting across its kinks.
+    pub fn centred(width: f64, height: f64, r: f64, extra_x: &[f64], extra_y: &[f64]) -> Self {
+        // Snapped lines one pixel apart would double the rows along a
+        // gently sloped curve; keep at most every other pixel centre.
+        let gap = (r * 0.25).max(1.5);
+        Self {
+            xs: lines(width, r, extra_x, gap, true),
+            ys: lines(height, r, extra_y, gap, true),
         }
     }
 
@@ -148,6 +167,14 @@ mod tests {
         assert_eq!(g.xs, vec![0.0, 0.5, 4.0, 8.0, 9.5, 10.0]);
         assert_eq!(g.ys, vec![0.0, 0.5, 4.0, 6.5, 7.0]);
         assert!(g.on_border(1, 2) && g.on_border(4, 2) && !g.on_border(2, 2));
+    }
+
+    #[test]
+    fn centred_grid_lines_sit_on_pixel_centres() {
+        let g = Grid::centred(10.0, 12.0, 4.0, &[], &[6.2, 9.1]);
+        assert_eq!(g.xs, vec![0.0, 0.5, 4.5, 8.5, 9.5, 10.0]);
+        // 6.2 snaps to 6.5; 9.5 is one pixel from 8.5, so it gives way.
+        assert_eq!(g.ys, vec![0.0, 0.5, 4.5, 6.5, 8.5, 11.5, 12.0]);
     }
 
     #[test]

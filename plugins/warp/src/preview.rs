@@ -71,7 +71,7 @@ impl ForwardMap {
                 rest: pos,
             });
         }
-        let grid = Grid::new(
+        let grid = Grid::centred(
             width,
             height,
             mesh_step,

@@ -187,7 +187,7 @@ fn fixed_closed_region_keeps_the_deformation_inside() {
     let (inside, outside) = outside_motion(Solver::Restyle);
     assert!(inside > 5.0, "the inner curve moved the inside: {inside}");
     // Soft constraints between nodes let a little through right at the
-    // fence (measured 0.15 px); the paper's node-snapped fence leaks more.
+    // fence (measured 0.17 px); the paper's node-snapped fence leaks more.
     let (_, paper_outside) = outside_motion(Solver::Paper);
     assert!(
         outside < 0.2,

@@ -224,7 +224,7 @@ pub fn inverse_map(
         Solver::Restyle => {
             let extra_x = crowded(pairs.iter().map(|p| p.target.x), 1.0);
             let extra_y = crowded(pairs.iter().map(|p| p.target.y), 1.0);
-            let grid = Grid::new(width, height, opts.mesh_step, &extra_x, &extra_y);
+            let grid = Grid::centred(width, height, opts.mesh_step, &extra_x, &extra_y);
             let positions: Vec<Point> = pairs.iter().map(|p| p.target).collect();
             let values: Vec<Point> = pairs.iter().map(|p| p.source).collect();
             Ok(System::factor(grid, &positions, opts.smoothness)?.solve(&values))

@@ -219,7 +219,7 @@ fn resolve(scene_name: &str) -> Value {
     let (pairs, _) = build_pairs(&curves, s.width as f64, s.height as f64, &opts).expect("pairs");
     // Forward map: positions on the source curves, values on the targets.
     let positions: Vec<Point> = pairs.iter().map(|p| p.source).collect();
-    let grid = restyle_warp::mesh::Grid::new(s.width as f64, s.height as f64, 4.0, &[], &[]);
+    let grid = restyle_warp::mesh::Grid::centred(s.width as f64, s.height as f64, 4.0, &[], &[]);
     let (mut cold, mut warm) = (vec![], vec![]);
     for k in 0..5 {
         let values: Vec<Point> = pairs
