@@ -1,7 +1,8 @@
 //! Finding product templates (data files, no code) on the template path.
 //!
-//! This module only lists them; their full format and use belong to the
-//! detection plugin and `docs/template-guide.md`.
+//! Each file is read and checked with the sdk's [`restyle_sdk::Template`],
+//! so a broken template is reported here, naming its file and field, before
+//! detection ever needs it. Format: `docs/template-guide.md`.
 
 use std::path::PathBuf;
 
@@ -35,14 +36,6 @@ pub struct TemplateList {
     pub warnings: Vec<String>,
 }
 
-fn field(v: &serde_json::Value, key: &str) -> Option<String> {
-    match v.get(key)? {
-        serde_json::Value::String(s) => Some(s.clone()),
-        serde_json::Value::Number(n) => Some(n.to_string()),
-        _ => None,
-    }
-}
-
 /// List every template on the standard search path.
 pub fn discover() -> TemplateList {
     list_in(search_path(Kind::Templates))
@@ -56,37 +49,28 @@ pub fn list_in(dirs: Vec<PathBuf>) -> TemplateList {
     };
     for dir in &dirs {
         for path in files_with_suffix(dir, ".json") {
-            let parsed: Result<serde_json::Value, String> = std::fs::read_to_string(&path)
-                .map_err(|e| e.to_string())
-                .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()));
-            let v = match parsed {
-                Ok(v) => v,
+            let t = match restyle_sdk::Template::from_path(&path) {
+                Ok(t) => t,
                 Err(e) => {
-                    out.warnings
-                        .push(format!("skipped {}: {e}", path.display()));
+                    // The sdk's message already names the file and field.
+                    out.warnings.push(format!("skipped {e}"));
                     continue;
                 }
             };
-            let Some(id) = field(&v, "id") else {
+            if let Some(first) = out.templates.iter().find(|e| e.id == t.id) {
                 out.warnings.push(format!(
-                    "skipped {}: not a template (missing string field \"id\")",
-                    path.display()
-                ));
-                continue;
-            };
-            if let Some(first) = out.templates.iter().find(|t| t.id == id) {
-                out.warnings.push(format!(
-                    "{}: template \"{id}\" is hidden by {}",
+                    "{}: template \"{}\" is hidden by {}",
                     path.display(),
+                    t.id,
                     first.path.display()
                 ));
                 continue;
             }
             out.templates.push(TemplateEntry {
-                id,
-                version: field(&v, "version").unwrap_or_default(),
-                kind: field(&v, "kind").unwrap_or_default(),
-                label: field(&v, "label").unwrap_or_default(),
+                id: t.id,
+                version: t.version,
+                kind: t.kind,
+                label: t.label,
                 path,
             });
         }
@@ -101,11 +85,9 @@ mod tests {
     #[test]
     fn lists_templates_and_skips_others() {
         let d = tempfile::tempdir().unwrap();
-        std::fs::write(
-            d.path().join("car.json"),
-            r#"{"id":"org.restyle.car-side","version":"1.0","kind":"car"}"#,
-        )
-        .unwrap();
+        let car =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../templates/car-side.json");
+        std::fs::copy(car, d.path().join("car.json")).unwrap();
         std::fs::write(d.path().join("junk.json"), "{not json").unwrap();
         std::fs::write(d.path().join("other.json"), r#"{"name":"x"}"#).unwrap();
         let l = list_in(vec![d.path().to_owned()]);
@@ -113,5 +95,10 @@ mod tests {
         assert_eq!(l.templates[0].kind, "car");
         assert_eq!(l.warnings.len(), 2);
         assert!(l.warnings.iter().any(|w| w.contains("junk.json")));
+        assert!(
+            l.warnings
+                .iter()
+                .any(|w| w.contains("other.json") && w.contains("format"))
+        );
     }
 }

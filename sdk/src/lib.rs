@@ -15,6 +15,9 @@
 //!   target shapes, aux inputs, meta — and the curves file format.
 //! - [`geometry`]: cubic Bézier chains (evaluate, derivative, arc length,
 //!   sampling at an arc step, bounding box), compiled into each plugin.
+//! - [`template`]: product templates (key points and key curves in a
+//!   normalised frame, and how it anchors to an image), read and checked;
+//!   [`paths`] says where plugins and templates are looked for.
 //! - [`ffi`]: the ABI boundary itself (abi_stable, `#[repr(C)]`): the root
 //!   module, the FFI document and the host services. Only the host and the
 //!   export macro touch it.
@@ -44,7 +47,9 @@ pub mod document;
 pub mod ffi;
 pub mod geometry;
 pub mod image;
+pub mod paths;
 pub mod plugin;
+pub mod template;
 
 pub use curves::{Curve, CurvesFile};
 pub use descriptor::{FilterDescriptor, GivenValue, ParamKind, ParamSpec, Params};
@@ -53,3 +58,4 @@ pub use ffi::ABI_VERSION;
 pub use geometry::{BezierChain, CubicBezier, Point};
 pub use image::{ColorLayout, Image, Pixels};
 pub use plugin::{Error, Host, Level, Plugin};
+pub use template::Template;

@@ -1,0 +1,296 @@
+//! Product templates: the data a third party writes to teach detection a
+//! new product (format in `docs/template-guide.md`, schema in
+//! `docs/template.schema.json`).
+//!
+//! A template names key points and key curves (cubic Béziers) in a
+//! normalised frame, and says how that frame anchors to an image: two wheel
+//! circles for cars, the object's silhouette box otherwise. Reading checks
+//! everything detection relies on, and errors name the file and the field.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::{BezierChain, Point};
+
+/// The template format this sdk reads.
+pub const TEMPLATE_FORMAT: u32 = 1;
+
+/// How the template's frame is placed on an image.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Anchor {
+    /// Two wheel circles: key point `front` at (0, 0), `rear` at (1, 0),
+    /// y down, unit = wheelbase.
+    Wheels {
+        /// Key point that is the front wheel's centre.
+        front: String,
+        /// Key point that is the rear wheel's centre.
+        rear: String,
+        /// Typical tyre radius in wheelbases.
+        radius: f64,
+        /// Smallest and largest plausible tyre radius in wheelbases.
+        radius_range: [f64; 2],
+    },
+    /// The object's silhouette box maps to the unit square, y down.
+    Box,
+}
+
+/// What detection may assume about one curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Constraints {
+    /// Direction of the edges that may form the curve.
+    #[serde(default)]
+    pub orientation: Orientation,
+    /// How far (frame units) from its registered place the curve may lie.
+    #[serde(default = "default_search")]
+    pub search: f64,
+}
+
+fn default_search() -> f64 {
+    0.06
+}
+
+impl Default for Constraints {
+    fn default() -> Self {
+        Self {
+            orientation: Orientation::Any,
+            search: default_search(),
+        }
+    }
+}
+
+/// Edge direction a curve accepts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Orientation {
+    /// Follow the template curve's own tangent.
+    #[default]
+    Any,
+    /// Mostly horizontal in the frame.
+    Horizontal,
+    /// Mostly vertical in the frame.
+    Vertical,
+}
+
+/// One key curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TemplateCurve {
+    /// Semantic label (`roof_line`); also the detected curve's id.
+    pub label: String,
+    /// Key point it starts at.
+    pub from: String,
+    /// Key point it ends at.
+    pub to: String,
+    /// Cubic Bézier chain in the frame: 3n + 1 points.
+    pub points: Vec<[f64; 2]>,
+    /// What detection may assume.
+    #[serde(default)]
+    pub constraints: Constraints,
+}
+
+impl TemplateCurve {
+    /// The curve as a chain.
+    pub fn chain(&self) -> BezierChain {
+        BezierChain::new(self.points.iter().map(|p| Point::new(p[0], p[1])).collect())
+            .expect("validated when read")
+    }
+}
+
+/// A product template.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Template {
+    /// Template format version (1).
+    pub format: u32,
+    /// Reverse-DNS id (`org.restyle.car-side`).
+    pub id: String,
+    /// The template's own version.
+    pub version: String,
+    /// Product kind (`car`, `gas cylinder`).
+    pub kind: String,
+    /// Human name.
+    #[serde(default)]
+    pub label: String,
+    /// Notes for people.
+    #[serde(default)]
+    pub doc: String,
+    /// How the frame anchors to an image.
+    pub anchor: Anchor,
+    /// Named points in the frame.
+    pub keypoints: BTreeMap<String, [f64; 2]>,
+    /// Key curves between key points.
+    pub curves: Vec<TemplateCurve>,
+}
+
+impl Template {
+    /// Parse and check a template; `origin` names the file in errors.
+    pub fn from_json(text: &str, origin: &str) -> Result<Self, String> {
+        let t: Template = serde_json::from_str(text)
+            .map_err(|e| format!("{origin}: line {}, column {}: {e}", e.line(), e.column()))?;
+        t.check().map_err(|e| format!("{origin}: {e}"))?;
+        Ok(t)
+    }
+
+    /// Read a template file.
+    pub fn from_path(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        Self::from_json(&text, &path.display().to_string())
+    }
+
+    /// A key point.
+    pub fn keypoint(&self, name: &str) -> Option<Point> {
+        self.keypoints.get(name).map(|p| Point::new(p[0], p[1]))
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.format != TEMPLATE_FORMAT {
+            return Err(format!(
+                "field `format`: this Restyle reads template format {TEMPLATE_FORMAT}, the file is format {}",
+                self.format
+            ));
+        }
+        let id_ok = self.id.split('.').count() >= 2
+            && self.id.split('.').all(|p| {
+                !p.is_empty()
+                    && p.chars()
+                        .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+            });
+        if !id_ok {
+            return Err(format!(
+                "field `id`: expected a reverse-DNS id such as `com.acme.bottle` (lower-case \
+                 letters, digits, `-`, dot-separated), got `{}`",
+                self.id
+            ));
+        }
+        for (name, p) in &self.keypoints {
+            if !p.iter().all(|v| v.is_finite()) {
+                return Err(format!(
+                    "field `keypoints.{name}`: coordinates must be finite"
+                ));
+            }
+        }
+        if let Anchor::Wheels {
+            front,
+            rear,
+            radius,
+            radius_range,
+        } = &self.anchor
+        {
+            for (field, k) in [("front", front), ("rear", rear)] {
+                if !self.keypoints.contains_key(k) {
+                    return Err(format!(
+                        "field `anchor.{field}`: key point `{k}` is not in `keypoints`"
+                    ));
+                }
+            }
+            if !(radius_range[0] > 0.0 && radius_range[0] <= *radius && *radius <= radius_range[1])
+            {
+                return Err(format!(
+                    "field `anchor.radius_range`: expected 0 < min ≤ radius ({radius}) ≤ max, got {radius_range:?}"
+                ));
+            }
+        }
+        if self.curves.is_empty() {
+            return Err("field `curves`: a template needs at least one curve".into());
+        }
+        let mut labels = std::collections::HashSet::new();
+        for (i, c) in self.curves.iter().enumerate() {
+            let at = format!("field `curves[{i}]` (`{}`)", c.label);
+            if c.label.is_empty() || !labels.insert(c.label.as_str()) {
+                return Err(format!("{at}: labels must be non-empty and unique"));
+            }
+            let n = c.points.len();
+            if n < 4 || (n - 1) % 3 != 0 {
+                return Err(format!(
+                    "{at}.points: a cubic Bézier chain has 3n + 1 points (4, 7, 10, ...), got {n}"
+                ));
+            }
+            if !c.points.iter().flatten().all(|v| v.is_finite()) {
+                return Err(format!("{at}.points: coordinates must be finite"));
+            }
+            for (field, k, p) in [
+                ("from", &c.from, c.points[0]),
+                ("to", &c.to, c.points[n - 1]),
+            ] {
+                let Some(kp) = self.keypoints.get(k) else {
+                    return Err(format!(
+                        "{at}.{field}: key point `{k}` is not in `keypoints`"
+                    ));
+                };
+                if (kp[0] - p[0]).hypot(kp[1] - p[1]) > 1e-6 {
+                    return Err(format!(
+                        "{at}.{field}: the curve must {} at key point `{k}` {kp:?}, its point is {p:?}",
+                        if field == "from" { "start" } else { "end" }
+                    ));
+                }
+            }
+            if !(c.constraints.search > 0.0 && c.constraints.search.is_finite()) {
+                return Err(format!(
+                    "{at}.constraints.search: expected a positive number"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINI: &str = r#"{
+      "format": 1, "id": "com.acme.box", "version": "1", "kind": "box",
+      "anchor": {"type": "box"},
+      "keypoints": {"a": [0, 0], "b": [1, 0]},
+      "curves": [{"label": "top", "from": "a", "to": "b",
+                  "points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]}]
+    }"#;
+
+    #[test]
+    fn round_trip() {
+        let t = Template::from_json(MINI, "mini.json").unwrap();
+        let again = Template::from_json(&serde_json::to_string(&t).unwrap(), "again").unwrap();
+        assert_eq!(t, again);
+        assert_eq!(t.curves[0].constraints, Constraints::default());
+    }
+
+    #[test]
+    fn errors_name_file_and_field() {
+        let missing = MINI.replace(r#""kind": "box","#, "");
+        let e = Template::from_json(&missing, "acme/box.json").unwrap_err();
+        assert!(e.contains("acme/box.json") && e.contains("kind"), "{e}");
+
+        let count = MINI.replace("[0.6, 0], ", "");
+        let e = Template::from_json(&count, "acme/box.json").unwrap_err();
+        assert!(
+            e.contains("acme/box.json") && e.contains("curves[0]") && e.contains("3n + 1"),
+            "{e}"
+        );
+
+        let key = MINI.replace(r#""to": "b""#, r#""to": "c""#);
+        let e = Template::from_json(&key, "t.json").unwrap_err();
+        assert!(e.contains("curves[0]") && e.contains("`c`"), "{e}");
+
+        let id = MINI.replace("com.acme.box", "Box");
+        let e = Template::from_json(&id, "t.json").unwrap_err();
+        assert!(e.contains("field `id`"), "{e}");
+    }
+
+    #[test]
+    fn bundled_templates_read() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../templates");
+        let mut n = 0;
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "json") {
+                Template::from_path(&p).unwrap();
+                n += 1;
+            }
+        }
+        assert!(n >= 2);
+    }
+}
