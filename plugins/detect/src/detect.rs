@@ -1,0 +1,586 @@
+//! The detection pipeline, stage by stage (paper §2.1); each stage is its
+//! own module and this one only strings them together.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use restyle_sdk::template::{Anchor, Orientation, Template};
+use restyle_sdk::{Curve, Host, Image};
+
+use crate::chains::{self, Chain};
+use crate::debug::Debug;
+use crate::edges::{self, EdgeParams, Edges};
+use crate::fit::fit_chain;
+use crate::hough::{self, Circle};
+use crate::quadric::{self, Piece};
+use crate::raster;
+use crate::register::{self, CpdParams, Deformation};
+use crate::select::{self, EdgePoint, PointIndex};
+
+/// Detection settings.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Edge detector settings.
+    pub edges: EdgeParams,
+    /// Quadric fitting error when splitting chains (working px).
+    pub split_tol: f64,
+    /// Quadric fitting error when merging pieces (working px).
+    pub merge_tol: f64,
+    /// Pieces shorter than this are dropped (working px).
+    pub min_piece: f64,
+    /// Below this overall confidence no curves are returned.
+    pub min_confidence: f64,
+    /// Write one image per stage here.
+    pub debug: Option<PathBuf>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            edges: EdgeParams::default(),
+            split_tol: 3.0,
+            merge_tol: 5.0,
+            min_piece: 15.0,
+            min_confidence: 0.35,
+            debug: None,
+        }
+    }
+}
+
+/// What detection found, in the input image's pixels.
+#[derive(Clone, Debug, Default)]
+pub struct Detection {
+    /// One curve per template curve found (id = label).
+    pub curves: Vec<Curve>,
+    /// Confidence (coverage of edge points, 0..1) per curve label.
+    pub curve_confidence: Vec<(String, f64)>,
+    /// Key points by name.
+    pub keypoints: BTreeMap<String, [f64; 2]>,
+    /// Wheels, front first (wheel-anchored templates).
+    pub wheels: Vec<Circle>,
+    /// Overall confidence (0..1).
+    pub confidence: f64,
+    /// Which side the product's front is on, for wheel anchors.
+    pub front_is: Option<&'static str>,
+    /// Milliseconds per stage.
+    pub timings: Vec<(&'static str, f64)>,
+    /// Things a user should know.
+    pub warnings: Vec<String>,
+}
+
+/// Maps the template frame into working pixels.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    origin: [f64; 2],
+    u: [f64; 2],
+    v: [f64; 2],
+}
+
+impl Frame {
+    /// Frame point → working pixels.
+    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        [
+            self.origin[0] + p[0] * self.u[0] + p[1] * self.v[0],
+            self.origin[1] + p[0] * self.u[1] + p[1] * self.v[1],
+        ]
+    }
+
+    fn scale(&self) -> f64 {
+        (self.u[0].hypot(self.u[1]) * self.v[0].hypot(self.v[1])).sqrt()
+    }
+
+    fn axis(&self, o: Orientation) -> Option<[f64; 2]> {
+        let unit = |a: [f64; 2]| {
+            let n = a[0].hypot(a[1]).max(1e-12);
+            [a[0] / n, a[1] / n]
+        };
+        match o {
+            Orientation::Any => None,
+            Orientation::Horizontal => Some(unit(self.u)),
+            Orientation::Vertical => Some(unit(self.v)),
+        }
+    }
+}
+
+/// One placement of the template and what it found.
+struct Fit {
+    frame: Frame,
+    deformation: Deformation,
+    traced: Vec<(usize, select::Traced)>,
+    score: f64,
+    front_is: &'static str,
+}
+
+struct Clock {
+    last: Instant,
+    timings: Vec<(&'static str, f64)>,
+}
+
+impl Clock {
+    fn lap(&mut self, stage: &'static str) {
+        let now = Instant::now();
+        self.timings
+            .push((stage, (now - self.last).as_secs_f64() * 1e3));
+        self.last = now;
+    }
+}
+
+/// Run the whole pipeline.
+pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>) -> Detection {
+    let mut clock = Clock {
+        last: Instant::now(),
+        timings: Vec::new(),
+    };
+    let mut out = Detection::default();
+    let dbg = Debug::new(opts.debug.as_deref());
+    host.progress(0.0, "normalising");
+    let work = raster::working(img);
+    let (w, h) = (work.rgb.width() as f64, work.rgb.height() as f64);
+    clock.lap("normalise");
+    host.progress(0.1, "edges");
+    let edges = edges::detect(&work.rgb, &opts.edges);
+    dbg.edges(&edges);
+    clock.lap("edges");
+    let chains = chains::link(&edges, 8);
+    dbg.chains(&work.rgb, &chains);
+    clock.lap("chains");
+    host.progress(0.3, "quadric pieces");
+    let mut pieces: Vec<Vec<Piece>> = chains
+        .iter()
+        .map(|c: &Chain| {
+            quadric::split(c, opts.split_tol, 6)
+                .into_iter()
+                .filter(|p| p.length() >= opts.min_piece)
+                .collect()
+        })
+        .collect();
+    clock.lap("quadrics");
+
+    host.progress(0.4, "anchoring");
+    let anchor = match &template.anchor {
+        Anchor::Wheels { radius_range, .. } => {
+            let cands = hough::circles(&edges, 0.02 * w, 0.15 * w, 40);
+            let pair = hough::wheel_pair(&cands, h, *radius_range).map(|p| {
+                let grow = |c: Circle| tyre_of(&edges, c);
+                hough::WheelPair {
+                    left: grow(p.left),
+                    right: grow(p.right),
+                    ..p
+                }
+            });
+            dbg.wheels(&work.rgb, &cands, pair.as_ref());
+            clock.lap("wheels");
+            match pair {
+                Some(p) => Some(AnchorFound::Wheels(p)),
+                None => {
+                    out.warnings
+                        .push("no pair of wheel circles found: is this a car in side view?".into());
+                    None
+                }
+            }
+        }
+        Anchor::Box => {
+            let b = silhouette_box(&work.rgb);
+            clock.lap("silhouette box");
+            match b {
+                Some(b) => Some(AnchorFound::Box(b)),
+                None => {
+                    out.warnings
+                        .push("no object found apart from the background".into());
+                    None
+                }
+            }
+        }
+    };
+    let Some(anchor) = anchor else {
+        out.timings = clock.timings;
+        out.warnings.extend(dbg.errors());
+        return out;
+    };
+    // Edges inside the wheels are rims and spokes, not body lines.
+    if let AnchorFound::Wheels(p) = &anchor {
+        for c in [p.left, p.right] {
+            for ps in pieces.iter_mut() {
+                ps.retain(|piece| {
+                    let inside = piece
+                        .points
+                        .iter()
+                        .filter(|q| (q[0] - c.cx).hypot(q[1] - c.cy) < 0.92 * c.r)
+                        .count();
+                    inside * 2 < piece.points.len()
+                });
+            }
+        }
+    }
+    let merged: Vec<Piece> = pieces
+        .into_iter()
+        .flat_map(|ps| quadric::merge(ps, opts.merge_tol))
+        .collect();
+    dbg.quadrics(&work.rgb, &merged);
+    clock.lap("merge");
+    let mut points = Vec::new();
+    for piece in &merged {
+        for i in 0..piece.points.len() {
+            points.push(EdgePoint {
+                pos: piece.points[i],
+                tangent: piece.tangent_at(i),
+            });
+        }
+    }
+    let index = PointIndex::new(points, w, h);
+    let sparse: Vec<[f64; 2]> = index.points.iter().step_by(4).map(|p| p.pos).collect();
+
+    host.progress(0.6, "registering the template");
+    let frames: Vec<(Frame, &'static str, Vec<(usize, [f64; 2])>)> = match &anchor {
+        AnchorFound::Wheels(p) => {
+            let (l, r) = ([p.left.cx, p.left.cy], [p.right.cx, p.right.cy]);
+            let frame = |f: [f64; 2], b: [f64; 2]| {
+                let u = [b[0] - f[0], b[1] - f[1]];
+                let mut v = [-u[1], u[0]];
+                if v[1] < 0.0 {
+                    v = [-v[0], -v[1]];
+                }
+                Frame { origin: f, u, v }
+            };
+            vec![
+                (frame(l, r), "left", vec![]),
+                (frame(r, l), "right", vec![]),
+            ]
+        }
+        AnchorFound::Box(b) => vec![(
+            Frame {
+                origin: [b[0], b[1]],
+                u: [b[2] - b[0], 0.0],
+                v: [0.0, b[3] - b[1]],
+            },
+            "",
+            vec![],
+        )],
+    };
+    // Which way the product faces: the template's highest point (a car's
+    // roof sits towards its rear wheel) against the image's highest edges.
+    let top_cue = top_edges_x(&index, &anchor);
+    let template_top = template
+        .curves
+        .iter()
+        .flat_map(|c| c.points.iter())
+        .min_by(|a, b| a[1].total_cmp(&b[1]))
+        .map(|p| p[0]);
+    let mut fits: Vec<Fit> = Vec::new();
+    for (frame, side, _) in frames {
+        let mut fit = place(template, frame, side, &anchor, &index, &sparse);
+        if let (Some(x), Some(t)) = (top_cue, template_top) {
+            let u2 = frame.u[0] * frame.u[0] + frame.u[1] * frame.u[1];
+            let fx = ((x[0] - frame.origin[0]) * frame.u[0]
+                + (x[1] - frame.origin[1]) * frame.u[1])
+                / u2;
+            fit.score -= 0.5 * (fx - t).abs();
+        }
+        fits.push(fit);
+        host.check_cancelled().ok();
+    }
+    clock.lap("register + select");
+    let best = fits
+        .into_iter()
+        .max_by(|a, b| a.score.total_cmp(&b.score))
+        .expect("at least one placement");
+    dbg.registration(&work.rgb, &index, template, &best.frame, &best.deformation);
+
+    host.progress(0.9, "fitting Béziers");
+    let s = work.scale;
+    let to_input = |p: [f64; 2]| [p[0] * s, p[1] * s];
+    let mut ends: BTreeMap<&str, Vec<[f64; 2]>> = BTreeMap::new();
+    let mut total_len = 0.0;
+    let mut covered_len = 0.0;
+    for (ci, tr) in &best.traced {
+        let tc = &template.curves[*ci];
+        let pts: Vec<[f64; 2]> = tr.points.iter().map(|&p| to_input(p)).collect();
+        let chain = fit_chain(&pts, 1.5 * s, 4);
+        let len = tr.points.len() as f64;
+        total_len += len;
+        covered_len += len * tr.coverage;
+        ends.entry(tc.from.as_str()).or_default().push(pts[0]);
+        ends.entry(tc.to.as_str())
+            .or_default()
+            .push(pts[pts.len() - 1]);
+        let mut curve = Curve::new(tc.label.clone(), chain);
+        curve.label = tc.label.clone();
+        curve
+            .extra
+            .insert("confidence".into(), serde_json::json!(round3(tr.coverage)));
+        out.curve_confidence.push((tc.label.clone(), tr.coverage));
+        out.curves.push(curve);
+    }
+    let coverage = if total_len > 0.0 {
+        covered_len / total_len
+    } else {
+        0.0
+    };
+    let anchor_score = match &anchor {
+        AnchorFound::Wheels(p) => p.score.clamp(0.0, 1.0),
+        AnchorFound::Box(_) => 1.0,
+    };
+    out.confidence = (anchor_score * coverage).sqrt();
+    // Key points: where the found curves start and end; others where the
+    // registered template puts them, snapped onto a found curve nearby.
+    for (name, p) in &template.keypoints {
+        let kp = match ends.get(name.as_str()) {
+            Some(v) => [
+                v.iter().map(|p| p[0]).sum::<f64>() / v.len() as f64,
+                v.iter().map(|p| p[1]).sum::<f64>() / v.len() as f64,
+            ],
+            None => {
+                let reg = best.deformation.apply(best.frame.apply(*p));
+                let snap = best
+                    .traced
+                    .iter()
+                    .filter(|(_, t)| t.coverage > 0.3)
+                    .flat_map(|(_, t)| t.points.iter())
+                    .min_by(|a, b| dist(**a, reg).total_cmp(&dist(**b, reg)))
+                    .copied()
+                    .filter(|q| dist(*q, reg) < 0.05 * best.frame.scale());
+                to_input(snap.unwrap_or(reg))
+            }
+        };
+        out.keypoints.insert(name.clone(), kp);
+    }
+    if let AnchorFound::Wheels(p) = &anchor {
+        let (f, r) = if best.front_is == "left" {
+            (p.left, p.right)
+        } else {
+            (p.right, p.left)
+        };
+        out.wheels = [f, r]
+            .iter()
+            .map(|c| Circle {
+                cx: c.cx * s,
+                cy: c.cy * s,
+                r: c.r * s,
+                score: c.score,
+            })
+            .collect();
+        out.front_is = Some(best.front_is);
+    }
+    dbg.curves(&work.rgb, &out, s);
+    if out.confidence < opts.min_confidence {
+        out.warnings.push(format!(
+            "confidence {:.2} is below {:.2}: no {} found, no curves returned",
+            out.confidence, opts.min_confidence, template.kind
+        ));
+        out.curves.clear();
+        out.curve_confidence.clear();
+    }
+    clock.lap("fit");
+    out.timings = clock.timings;
+    out.warnings.extend(dbg.errors());
+    out
+}
+
+enum AnchorFound {
+    Wheels(hough::WheelPair),
+    /// x0, y0, x1, y1.
+    Box([f64; 4]),
+}
+
+fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// A rim and its tyre are concentric circles, and the arch above them
+/// another; the template means the tyre. The tyre's lower half is always
+/// seen against the ground or background, the arch never has one: take
+/// the largest radius around the centre whose lower-half edge support is
+/// a local peak and at least a third of the best there.
+fn tyre_of(edges: &Edges, c: Circle) -> Circle {
+    let r_max = 2.1 * c.r;
+    let bins = r_max.ceil() as usize + 2;
+    let mut count = vec![0.0f64; bins];
+    let (x0, x1) = (
+        (c.cx - r_max).max(0.0) as usize,
+        ((c.cx + r_max) as usize).min(edges.width),
+    );
+    let (y0, y1) = (
+        c.cy.max(0.0) as usize,
+        ((c.cy + r_max) as usize).min(edges.height),
+    );
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = y * edges.width + x;
+            if !edges.edge[i] {
+                continue;
+            }
+            let (dx, dy) = (x as f64 + 0.5 - c.cx, y as f64 + 0.5 - c.cy);
+            let d = dx.hypot(dy);
+            if d < 0.8 * c.r || d >= r_max || dy < 0.3 * d {
+                continue;
+            }
+            let (sn, cs) = (edges.angle[i] as f64).sin_cos();
+            if ((dx * cs + dy * sn) / d).abs() > 0.8 {
+                count[d as usize] += 1.0;
+            }
+        }
+    }
+    // Lower sector: |angle from straight down| < acos(0.3) ≈ 72.5°.
+    let arc = 2.0 * 0.3f64.acos();
+    let support = |rho: usize| -> f64 {
+        // ±2 px: drawn tyres are often slightly elliptical.
+        let s: f64 = count[rho.saturating_sub(2)..(rho + 3).min(bins)]
+            .iter()
+            .sum();
+        s / (arc * rho.max(1) as f64)
+    };
+    let lo = (0.95 * c.r) as usize;
+    let hi = (r_max as usize).min(bins - 2);
+    let best = (lo..hi).map(support).fold(0.0, f64::max);
+    let rho = (lo..hi)
+        .rev()
+        .find(|&rho| {
+            let v = support(rho);
+            v >= (0.3 * best).max(0.25) && v >= support(rho + 1) && v >= support(rho - 1)
+        })
+        .unwrap_or(c.r as usize);
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        eprintln!(
+            "tyre_of r={:.1} best={best:.2} rho={rho} profile={:?}",
+            c.r,
+            (lo..hi)
+                .step_by(3)
+                .map(|r| (r, (support(r) * 100.0).round()))
+                .collect::<Vec<_>>()
+        );
+    }
+    let grown = Circle {
+        r: rho as f64 + 0.5,
+        ..c
+    };
+    hough::refine(edges, grown)
+}
+
+/// Mean position of the highest edge points above and around the wheels
+/// (wheel anchors only).
+fn top_edges_x(index: &PointIndex, anchor: &AnchorFound) -> Option<[f64; 2]> {
+    let AnchorFound::Wheels(p) = anchor else {
+        return None;
+    };
+    let wb = p.right.cx - p.left.cx;
+    let (x0, x1) = (p.left.cx - 0.5 * wb, p.right.cx + 0.5 * wb);
+    let mut ys: Vec<[f64; 2]> = index
+        .points
+        .iter()
+        .map(|e| e.pos)
+        .filter(|q| q[0] > x0 && q[0] < x1 && q[1] < p.left.cy.min(p.right.cy))
+        .collect();
+    if ys.len() < 50 {
+        return None;
+    }
+    ys.sort_by(|a, b| a[1].total_cmp(&b[1]));
+    let top = &ys[..(ys.len() / 30).max(10)];
+    let n = top.len() as f64;
+    Some([
+        top.iter().map(|q| q[0]).sum::<f64>() / n,
+        top.iter().map(|q| q[1]).sum::<f64>() / n,
+    ])
+}
+
+/// Bounding box of what differs from the background (the median colour
+/// of the image border), ignoring rows and columns with only specks.
+fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
+    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
+    let mut border: Vec<[f32; 3]> = Vec::new();
+    for x in 0..w {
+        border.push(rgb.get_pixel(x as u32, 0).0);
+        border.push(rgb.get_pixel(x as u32, h as u32 - 1).0);
+    }
+    for y in 0..h {
+        border.push(rgb.get_pixel(0, y as u32).0);
+        border.push(rgb.get_pixel(w as u32 - 1, y as u32).0);
+    }
+    let mut bg = [0.0f32; 3];
+    for (c, v) in bg.iter_mut().enumerate() {
+        let mut ch: Vec<f32> = border.iter().map(|p| p[c]).collect();
+        ch.sort_by(f32::total_cmp);
+        *v = ch[ch.len() / 2];
+    }
+    let mut rows = vec![0usize; h];
+    let mut cols = vec![0usize; w];
+    for (x, y, p) in rgb.enumerate_pixels() {
+        let d: f32 = (0..3).map(|c| (p.0[c] - bg[c]).abs()).sum();
+        if d > 0.15 {
+            rows[y as usize] += 1;
+            cols[x as usize] += 1;
+        }
+    }
+    let span = |v: &[usize], other: usize| {
+        let min = (other / 100).max(2);
+        let first = v.iter().position(|&n| n >= min)?;
+        let last = v.iter().rposition(|&n| n >= min)?;
+        (last > first + 4).then_some((first as f64, last as f64 + 1.0))
+    };
+    let (x0, x1) = span(&cols, h)?;
+    let (y0, y1) = span(&rows, w)?;
+    Some([x0, y0, x1, y1])
+}
+
+/// Place the template by `frame`, register it, and trace every curve.
+fn place(
+    template: &Template,
+    frame: Frame,
+    side: &'static str,
+    anchor: &AnchorFound,
+    index: &PointIndex,
+    sparse: &[[f64; 2]],
+) -> Fit {
+    let scale = frame.scale();
+    let mut y0: Vec<[f64; 2]> = Vec::new();
+    for c in &template.curves {
+        let chain = c.chain();
+        for s in chain.sample_by_arc_step(0.03) {
+            y0.push(frame.apply([s.point.x, s.point.y]));
+        }
+    }
+    let mut anchors = Vec::new();
+    if let (AnchorFound::Wheels(_), Anchor::Wheels { front, rear, .. }) = (anchor, &template.anchor)
+    {
+        for k in [front, rear] {
+            let p = template.keypoint(k).expect("checked when read");
+            let q = frame.apply([p.x, p.y]);
+            anchors.push((y0.len(), q));
+            y0.push(q);
+        }
+    }
+    let params = CpdParams {
+        beta: 0.3 * scale,
+        lambda: 3.0,
+        outliers: 0.6,
+        sigma0: 0.06 * scale,
+        iterations: 30,
+    };
+    let deformation = register::cpd(&y0, sparse, &anchors, &params);
+    let mut traced = Vec::new();
+    let (mut total, mut covered) = (0.0, 0.0);
+    for (ci, c) in template.curves.iter().enumerate() {
+        let chain = c.chain();
+        let poly: Vec<[f64; 2]> = chain
+            .sample_by_arc_step(0.004)
+            .iter()
+            .map(|s| deformation.apply(frame.apply([s.point.x, s.point.y])))
+            .collect();
+        let band = c.constraints.search * scale;
+        let t = select::trace(index, &poly, band, frame.axis(c.constraints.orientation));
+        total += t.points.len() as f64;
+        covered += t.points.len() as f64 * t.coverage;
+        traced.push((ci, t));
+    }
+    Fit {
+        frame,
+        deformation,
+        traced,
+        score: if total > 0.0 { covered / total } else { 0.0 },
+        front_is: side,
+    }
+}

@@ -1,0 +1,197 @@
+//! Edges: a colour-gradient, two-scale Canny — our substitute for the
+//! paper's Structured Forest Edges (SFE) + Canny, whose trained forest is
+//! not available offline.
+//!
+//! Per scale, each RGB channel is blurred (Gaussian σ) and differentiated
+//! (Sobel); the colour gradient is the largest eigenvector of the Di Zenzo
+//! structure tensor, so a red–green boundary of equal brightness is still
+//! an edge. Magnitudes are scale-normalised (× σ) and the larger of the two
+//! scales wins per pixel: the fine scale places sharp edges precisely, the
+//! coarse one keeps soft photographic edges. Then non-maximum suppression
+//! across the edge and hysteresis (strong edges seed, weak ones extend).
+
+use crate::raster::Rgbf;
+
+/// Detector settings (working-scale pixels, gradient per channel in 0..1).
+#[derive(Clone, Debug)]
+pub struct EdgeParams {
+    /// Blur of the fine and the coarse scale.
+    pub sigmas: [f32; 2],
+    /// Hysteresis: seed threshold on the scale-normalised magnitude.
+    pub high: f32,
+    /// Hysteresis: extension threshold.
+    pub low: f32,
+}
+
+impl Default for EdgeParams {
+    fn default() -> Self {
+        Self {
+            sigmas: [1.5, 3.0],
+            high: 0.1,
+            low: 0.04,
+        }
+    }
+}
+
+/// An edge map.
+pub struct Edges {
+    /// Width.
+    pub width: usize,
+    /// Height.
+    pub height: usize,
+    /// Scale-normalised gradient magnitude.
+    pub magnitude: Vec<f32>,
+    /// Gradient direction (radians, across the edge).
+    pub angle: Vec<f32>,
+    /// Thin edge pixels after hysteresis.
+    pub edge: Vec<bool>,
+}
+
+impl Edges {
+    /// Whether (x, y) is an edge pixel (false outside).
+    pub fn is_edge(&self, x: i64, y: i64) -> bool {
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && self.edge[y as usize * self.width + x as usize]
+    }
+
+    /// Number of edge pixels.
+    pub fn count(&self) -> usize {
+        self.edge.iter().filter(|&&e| e).count()
+    }
+}
+
+fn gradient(rgb: &Rgbf, sigma: f32) -> (Vec<f32>, Vec<f32>) {
+    let blurred = image::imageops::blur(rgb, sigma);
+    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
+    let px = blurred.as_raw();
+    let at = |x: usize, y: usize, c: usize| px[(y * w + x) * 3 + c];
+    let mut mag = vec![0.0f32; w * h];
+    let mut ang = vec![0.0f32; w * h];
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            let (mut gxx, mut gyy, mut gxy) = (0.0f32, 0.0f32, 0.0f32);
+            for c in 0..3 {
+                let gx = (at(x + 1, y - 1, c) + 2.0 * at(x + 1, y, c) + at(x + 1, y + 1, c)
+                    - at(x - 1, y - 1, c)
+                    - 2.0 * at(x - 1, y, c)
+                    - at(x - 1, y + 1, c))
+                    / 8.0;
+                let gy = (at(x - 1, y + 1, c) + 2.0 * at(x, y + 1, c) + at(x + 1, y + 1, c)
+                    - at(x - 1, y - 1, c)
+                    - 2.0 * at(x, y - 1, c)
+                    - at(x + 1, y - 1, c))
+                    / 8.0;
+                gxx += gx * gx;
+                gyy += gy * gy;
+                gxy += gx * gy;
+            }
+            let d = ((gxx - gyy) * (gxx - gyy) + 4.0 * gxy * gxy).sqrt();
+            let lambda = 0.5 * (gxx + gyy + d);
+            mag[y * w + x] = lambda.sqrt() * sigma;
+            ang[y * w + x] = 0.5 * (2.0 * gxy).atan2(gxx - gyy);
+        }
+    }
+    (mag, ang)
+}
+
+/// Detect edges on a working raster.
+pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
+    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
+    let (mut mag, mut ang) = gradient(rgb, p.sigmas[0]);
+    let (m2, a2) = gradient(rgb, p.sigmas[1]);
+    for i in 0..w * h {
+        // Coarse scale only where it clearly beats the fine one, so sharp
+        // edges keep their fine-scale position.
+        if m2[i] > 1.25 * mag[i] {
+            mag[i] = m2[i];
+            ang[i] = a2[i];
+        }
+    }
+    // Non-maximum suppression with interpolated neighbours across the edge.
+    let sample = |x: f32, y: f32| -> f32 {
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as isize, y0 as isize);
+        let g = |xx: isize, yy: isize| {
+            if xx < 0 || yy < 0 || xx as usize >= w || yy as usize >= h {
+                0.0
+            } else {
+                mag[yy as usize * w + xx as usize]
+            }
+        };
+        g(x0, y0) * (1.0 - fx) * (1.0 - fy)
+            + g(x0 + 1, y0) * fx * (1.0 - fy)
+            + g(x0, y0 + 1) * (1.0 - fx) * fy
+            + g(x0 + 1, y0 + 1) * fx * fy
+    };
+    let mut thin = vec![0.0f32; w * h];
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            let i = y * w + x;
+            let m = mag[i];
+            if m < p.low {
+                continue;
+            }
+            let (s, c) = ang[i].sin_cos();
+            let (fx, fy) = (x as f32, y as f32);
+            if m >= sample(fx + c, fy + s) && m > sample(fx - c, fy - s) {
+                thin[i] = m;
+            }
+        }
+    }
+    // Hysteresis: flood from strong pixels through weak ones.
+    let mut edge = vec![false; w * h];
+    let mut stack: Vec<usize> = (0..w * h).filter(|&i| thin[i] >= p.high).collect();
+    for &i in &stack {
+        edge[i] = true;
+    }
+    while let Some(i) = stack.pop() {
+        let (x, y) = ((i % w) as isize, (i / w) as isize);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if !edge[j] && thin[j] >= p.low {
+                    edge[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    Edges {
+        width: w,
+        height: h,
+        magnitude: mag,
+        angle: ang,
+        edge,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_colour_boundary_of_equal_brightness_is_one_thin_edge() {
+        // Red left, green right: the same grey level, different colours.
+        let img = Rgbf::from_fn(60, 40, |x, _| {
+            if x < 30 {
+                image::Rgb([0.6, 0.2, 0.2])
+            } else {
+                image::Rgb([0.2, 0.47, 0.2])
+            }
+        });
+        let e = detect(&img, &EdgeParams::default());
+        for y in 8..32 {
+            let cols: Vec<usize> = (0..60).filter(|&x| e.edge[y * 60 + x]).collect();
+            assert_eq!(cols.len(), 1, "row {y}: {cols:?}");
+            assert!((29..=30).contains(&cols[0]));
+        }
+    }
+}

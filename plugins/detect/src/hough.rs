@@ -1,0 +1,274 @@
+//! Wheels: a gradient-directed Hough transform for circles (no crate does
+//! it), then the pair of circles a car's side view allows.
+//!
+//! Each edge pixel votes, for every radius in range, for the two centres
+//! one radius away along its gradient (either side: a tyre may be darker
+//! or lighter than what surrounds it). Votes are counted per radius in a
+//! 2-px centre grid and normalised by the circumference, so a score is the
+//! fraction of the circle that has edges: 1 for a complete outline.
+
+use crate::edges::Edges;
+
+/// A circle found, working-scale pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Circle {
+    /// Centre x.
+    pub cx: f64,
+    /// Centre y.
+    pub cy: f64,
+    /// Radius.
+    pub r: f64,
+    /// Fraction of the circumference with edge support (0..~1).
+    pub score: f64,
+}
+
+const CELL: f64 = 2.0;
+
+/// The best circles with radius in `[r_min, r_max]`, strongest first, at
+/// most `keep`, no two with centres closer than half the smaller radius
+/// unless their radii differ by 15 % (a rim inside its tyre).
+pub fn circles(edges: &Edges, r_min: f64, r_max: f64, keep: usize) -> Vec<Circle> {
+    let (gw, gh) = (
+        (edges.width as f64 / CELL).ceil() as usize + 1,
+        (edges.height as f64 / CELL).ceil() as usize + 1,
+    );
+    let pixels: Vec<(f64, f64, f64, f64)> = (0..edges.edge.len())
+        .filter(|&i| edges.edge[i])
+        .map(|i| {
+            let (s, c) = (edges.angle[i] as f64).sin_cos();
+            (
+                (i % edges.width) as f64 + 0.5,
+                (i / edges.width) as f64 + 0.5,
+                c,
+                s,
+            )
+        })
+        .collect();
+    let mut found: Vec<Circle> = Vec::new();
+    let mut acc = vec![0u32; gw * gh];
+    let mut r = r_min.max(3.0);
+    while r <= r_max {
+        acc.iter_mut().for_each(|v| *v = 0);
+        for &(x, y, c, s) in &pixels {
+            for sign in [-1.0, 1.0] {
+                let (cx, cy) = (x + sign * r * c, y + sign * r * s);
+                if cx < 0.0 || cy < 0.0 {
+                    continue;
+                }
+                let (i, j) = ((cx / CELL) as usize, (cy / CELL) as usize);
+                if i < gw && j < gh {
+                    acc[j * gw + i] += 1;
+                }
+            }
+        }
+        // 3×3 sums absorb the quantisation of centres into cells.
+        let circumference = 2.0 * std::f64::consts::PI * r;
+        for j in 1..gh - 1 {
+            for i in 1..gw - 1 {
+                if acc[j * gw + i] == 0 {
+                    continue;
+                }
+                let mut sum = 0u32;
+                for dj in 0..3 {
+                    for di in 0..3 {
+                        sum += acc[(j + dj - 1) * gw + i + di - 1];
+                    }
+                }
+                let score = sum as f64 / circumference;
+                if score < 0.25 {
+                    continue;
+                }
+                found.push(Circle {
+                    cx: (i as f64 + 0.5) * CELL,
+                    cy: (j as f64 + 0.5) * CELL,
+                    r,
+                    score,
+                });
+            }
+        }
+        r += (r * 0.03).max(1.0);
+    }
+    found.sort_by(|a, b| b.score.total_cmp(&a.score));
+    let mut out: Vec<Circle> = Vec::new();
+    for c in found {
+        let clash = out.iter().any(|o| {
+            let d = (o.cx - c.cx).hypot(o.cy - c.cy);
+            d < 0.5 * o.r.min(c.r) && (o.r - c.r).abs() < 0.15 * o.r.max(c.r)
+        });
+        if !clash {
+            out.push(c);
+            if out.len() >= keep {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// Sharpen a circle: least-squares refit of centre and radius to the edge
+/// pixels within 3 px of it whose gradient points at the centre.
+pub fn refine(edges: &Edges, c: Circle) -> Circle {
+    let mut pts = Vec::new();
+    let (x0, x1) = (
+        (c.cx - c.r - 4.0).max(0.0) as usize,
+        (c.cx + c.r + 4.0) as usize,
+    );
+    let (y0, y1) = (
+        (c.cy - c.r - 4.0).max(0.0) as usize,
+        (c.cy + c.r + 4.0) as usize,
+    );
+    for y in y0..y1.min(edges.height) {
+        for x in x0..x1.min(edges.width) {
+            let i = y * edges.width + x;
+            if !edges.edge[i] {
+                continue;
+            }
+            let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+            let (dx, dy) = (px - c.cx, py - c.cy);
+            let d = dx.hypot(dy);
+            if (d - c.r).abs() > 3.0 || d < 1.0 {
+                continue;
+            }
+            let (s, co) = (edges.angle[i] as f64).sin_cos();
+            if ((dx * co + dy * s) / d).abs() > 0.8 {
+                pts.push((px, py));
+            }
+        }
+    }
+    if pts.len() < 20 {
+        return c;
+    }
+    // Kåsa fit: x² + y² + D x + E y + F = 0, linear least squares.
+    let mut m = [[0.0f64; 3]; 3];
+    let mut v = [0.0f64; 3];
+    for &(x, y) in &pts {
+        let row = [x - c.cx, y - c.cy, 1.0];
+        let rhs = -((x - c.cx).powi(2) + (y - c.cy).powi(2));
+        for a in 0..3 {
+            for b in 0..3 {
+                m[a][b] += row[a] * row[b];
+            }
+            v[a] += row[a] * rhs;
+        }
+    }
+    let Some([d, e, f]) = solve3(m, v) else {
+        return c;
+    };
+    let (cx, cy) = (c.cx - d / 2.0, c.cy - e / 2.0);
+    let r2 = d * d / 4.0 + e * e / 4.0 - f;
+    if r2 <= 0.0 {
+        return c;
+    }
+    let r = r2.sqrt();
+    if (r - c.r).abs() > 0.2 * c.r || (cx - c.cx).hypot(cy - c.cy) > 0.2 * c.r {
+        return c;
+    }
+    Circle { cx, cy, r, ..c }
+}
+
+fn solve3(m: [[f64; 3]; 3], v: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&m);
+    if d.abs() < 1e-12 {
+        return None;
+    }
+    let mut out = [0.0; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut mk = m;
+        for r in 0..3 {
+            mk[r][k] = v[r];
+        }
+        *o = det(&mk) / d;
+    }
+    Some(out)
+}
+
+/// A wheel pair: left and right circle in the image, and how well they
+/// fit a car.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelPair {
+    /// The circle with the smaller x.
+    pub left: Circle,
+    /// The circle with the larger x.
+    pub right: Circle,
+    /// Combined score (0..~1).
+    pub score: f64,
+}
+
+/// The car priors: two circles of similar radius, centres at similar
+/// height in the lower part of the picture, a plausible wheelbase in
+/// radii (`radius_range` is the template's tyre radius in wheelbases).
+pub fn wheel_pair(cands: &[Circle], height: f64, radius_range: [f64; 2]) -> Option<WheelPair> {
+    let mut best: Option<WheelPair> = None;
+    for (i, a) in cands.iter().enumerate() {
+        for b in &cands[i + 1..] {
+            let (l, r) = if a.cx <= b.cx { (*a, *b) } else { (*b, *a) };
+            let ratio = l.r.max(r.r) / l.r.min(r.r);
+            let dx = r.cx - l.cx;
+            let dy = (r.cy - l.cy).abs();
+            let mean_r = 0.5 * (l.r + r.r);
+            let wheelbase = dx.hypot(dy);
+            let rel = mean_r / wheelbase;
+            if ratio > 1.3
+                || dy > 0.12 * dx
+                // A rim (≈ 0.7 of its tyre) may stand for its wheel here;
+                // the tyre around it is found afterwards.
+                || rel < 0.6 * radius_range[0]
+                || rel > radius_range[1]
+                || l.cy.min(r.cy) < 0.35 * height
+            {
+                continue;
+            }
+            let score =
+                l.score.min(1.0).min(r.score.min(1.0)) * (1.0 - (ratio - 1.0)) * (1.0 - dy / dx);
+            if best.is_none_or(|b| score > b.score) {
+                best = Some(WheelPair {
+                    left: l,
+                    right: r,
+                    score,
+                });
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::edges::{EdgeParams, detect};
+    use crate::raster::Rgbf;
+
+    #[test]
+    fn a_drawn_disc_is_found_at_its_centre_and_radius() {
+        let (cx, cy, r) = (97.3, 81.6, 41.0);
+        let img = Rgbf::from_fn(200, 160, |x, y| {
+            let d = ((x as f64 + 0.5 - cx).powi(2) + (y as f64 + 0.5 - cy).powi(2)).sqrt();
+            let v = (d - r).clamp(-0.5, 0.5) as f32 + 0.5;
+            image::Rgb([0.1 + 0.8 * v; 3])
+        });
+        let e = detect(&img, &EdgeParams::default());
+        let c = circles(&e, 20.0, 70.0, 5);
+        let best = refine(&e, c[0]);
+        assert!((best.cx - cx).hypot(best.cy - cy) < 1.0, "{best:?}");
+        assert!((best.r - r).abs() < 1.0, "{best:?}");
+        assert!(best.score > 0.8, "{best:?}");
+    }
+
+    #[test]
+    fn the_pair_obeys_the_car_priors() {
+        let c = |cx, cy, r, score| Circle { cx, cy, r, score };
+        let cands = [
+            c(300.0, 400.0, 60.0, 0.9),
+            c(900.0, 405.0, 62.0, 0.8),
+            c(600.0, 100.0, 60.0, 1.0),  // too high up
+            c(1000.0, 420.0, 20.0, 1.0), // too small for its partner
+        ];
+        let p = wheel_pair(&cands, 600.0, [0.07, 0.16]).unwrap();
+        assert_eq!((p.left.cx, p.right.cx), (300.0, 900.0));
+    }
+}

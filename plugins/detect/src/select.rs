@@ -1,0 +1,271 @@
+//! Choosing each key curve among the image's edges (paper Fig. 4).
+//!
+//! The registered template curve is walked in stations 3 px apart; at each
+//! station the candidates are edge points of the quadric pieces inside the
+//! curve's search band (the paper's parallelogram between the registered
+//! key points) whose tangent agrees with the curve's. A dynamic programme
+//! then picks one candidate (or none) per station: covered stations are
+//! rewarded, jumps between neighbouring stations cost their square, so the
+//! result follows one edge as far as it goes — the candidate with the
+//! largest coverage of edge points, under the curve's position (band) and
+//! shape (tangent, continuity) constraints.
+
+/// An edge point with the unit tangent of its quadric piece.
+#[derive(Clone, Copy, Debug)]
+pub struct EdgePoint {
+    /// Position, working pixels.
+    pub pos: [f64; 2],
+    /// Unit tangent.
+    pub tangent: [f64; 2],
+}
+
+/// A uniform grid over edge points for neighbourhood queries.
+pub struct PointIndex {
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    cells: Vec<Vec<u32>>,
+    /// The points.
+    pub points: Vec<EdgePoint>,
+}
+
+impl PointIndex {
+    /// Index points over a `width × height` area.
+    pub fn new(points: Vec<EdgePoint>, width: f64, height: f64) -> Self {
+        let cell = 8.0;
+        let (cols, rows) = (
+            (width / cell).ceil() as usize + 1,
+            (height / cell).ceil() as usize + 1,
+        );
+        let mut cells = vec![Vec::new(); cols * rows];
+        for (k, p) in points.iter().enumerate() {
+            let (i, j) = ((p.pos[0] / cell) as usize, (p.pos[1] / cell) as usize);
+            if i < cols && j < rows {
+                cells[j * cols + i].push(k as u32);
+            }
+        }
+        Self {
+            cell,
+            cols,
+            rows,
+            cells,
+            points,
+        }
+    }
+
+    /// Points within `r` of `q`.
+    pub fn near(&self, q: [f64; 2], r: f64, out: &mut Vec<EdgePoint>) {
+        out.clear();
+        let lo = |v: f64| ((v - r) / self.cell).floor().max(0.0) as usize;
+        let hi = |v: f64, n: usize| (((v + r) / self.cell).floor().max(0.0) as usize).min(n - 1);
+        for j in lo(q[1])..=hi(q[1], self.rows) {
+            for i in lo(q[0])..=hi(q[0], self.cols) {
+                for &k in &self.cells[j * self.cols + i] {
+                    let p = self.points[k as usize];
+                    if (p.pos[0] - q[0]).hypot(p.pos[1] - q[1]) <= r {
+                        out.push(p);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The curve found along one registered template curve.
+#[derive(Clone, Debug)]
+pub struct Traced {
+    /// Points of the result, one per station (gaps interpolated).
+    pub points: Vec<[f64; 2]>,
+    /// Fraction of stations backed by an edge point.
+    pub coverage: f64,
+}
+
+const STEP: f64 = 3.0;
+
+/// Resample a polyline every `step` along its length; returns positions
+/// and unit tangents.
+pub fn stations(poly: &[[f64; 2]], step: f64) -> Vec<([f64; 2], [f64; 2])> {
+    let mut out = Vec::new();
+    let mut carry = 0.0;
+    for w in poly.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        if len < 1e-9 {
+            continue;
+        }
+        let t = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+        let mut s = carry;
+        while s <= len {
+            out.push(([a[0] + t[0] * s, a[1] + t[1] * s], t));
+            s += step;
+        }
+        carry = s - len;
+    }
+    out
+}
+
+/// Trace one curve: `poly` is the registered template curve, `band` the
+/// search half-width, `axis` an optional fixed direction the edges must
+/// follow (horizontal/vertical constraints), else the curve's own tangent.
+pub fn trace(index: &PointIndex, poly: &[[f64; 2]], band: f64, axis: Option<[f64; 2]>) -> Traced {
+    let st = stations(poly, STEP);
+    let n = st.len();
+    if n < 2 {
+        return Traced {
+            points: poly.to_vec(),
+            coverage: 0.0,
+        };
+    }
+    // Candidates per station: offsets along the normal, 1-px bins.
+    let mut near = Vec::new();
+    let mut cands: Vec<Vec<f64>> = Vec::with_capacity(n);
+    for &(q, t) in &st {
+        let nrm = [-t[1], t[0]];
+        let dir = axis.unwrap_or(t);
+        index.near(q, band + STEP, &mut near);
+        let mut offs: Vec<f64> = near
+            .iter()
+            .filter(|e| {
+                let d = [e.pos[0] - q[0], e.pos[1] - q[1]];
+                let along = d[0] * t[0] + d[1] * t[1];
+                let across = d[0] * nrm[0] + d[1] * nrm[1];
+                along.abs() <= STEP * 0.5 + 0.5
+                    && across.abs() <= band
+                    && (e.tangent[0] * dir[0] + e.tangent[1] * dir[1]).abs() >= 0.87
+            })
+            .map(|e| {
+                let d = [e.pos[0] - q[0], e.pos[1] - q[1]];
+                (d[0] * nrm[0] + d[1] * nrm[1]).round()
+            })
+            .collect();
+        offs.sort_by(f64::total_cmp);
+        offs.dedup();
+        cands.push(offs);
+    }
+    // DP: state k < len = that candidate, state len = no edge here.
+    const REWARD: f64 = -1.0;
+    const SWITCH: f64 = 0.4;
+    const JUMP: f64 = 0.15;
+    const MAX_JUMP: f64 = 3.5;
+    let prior = |d: f64| 0.3 * d.abs() / band;
+    let mut cost: Vec<Vec<f64>> = Vec::with_capacity(n);
+    let mut back: Vec<Vec<usize>> = Vec::with_capacity(n);
+    for (s, c) in cands.iter().enumerate() {
+        let mut row = vec![f64::INFINITY; c.len() + 1];
+        let mut from = vec![0usize; c.len() + 1];
+        if s == 0 {
+            for (k, &d) in c.iter().enumerate() {
+                row[k] = REWARD + prior(d);
+            }
+            row[c.len()] = 0.0;
+        } else {
+            let (pc, prow) = (&cands[s - 1], &cost[s - 1]);
+            let pgap = prow[pc.len()];
+            for (k, &d) in c.iter().enumerate() {
+                let mut best = (pgap + SWITCH, pc.len());
+                for (j, &e) in pc.iter().enumerate() {
+                    let jump = (d - e).abs();
+                    if jump <= MAX_JUMP {
+                        let v = prow[j] + JUMP * jump * jump;
+                        if v < best.0 {
+                            best = (v, j);
+                        }
+                    }
+                }
+                row[k] = best.0 + REWARD + prior(d);
+                from[k] = best.1;
+            }
+            let mut best = (pgap, pc.len());
+            for (j, &v) in prow[..pc.len()].iter().enumerate() {
+                if v + SWITCH < best.0 {
+                    best = (v + SWITCH, j);
+                }
+            }
+            row[c.len()] = best.0;
+            from[c.len()] = best.1;
+        }
+        cost.push(row);
+        back.push(from);
+    }
+    let mut k = (0..cost[n - 1].len())
+        .min_by(|&a, &b| cost[n - 1][a].total_cmp(&cost[n - 1][b]))
+        .unwrap_or(0);
+    let mut offset: Vec<Option<f64>> = vec![None; n];
+    for s in (0..n).rev() {
+        if k < cands[s].len() {
+            offset[s] = Some(cands[s][k]);
+        }
+        k = back[s][k];
+    }
+    let covered = offset.iter().filter(|o| o.is_some()).count();
+    // Gaps: offsets interpolated between covered neighbours, held at ends.
+    let known: Vec<(usize, f64)> = offset
+        .iter()
+        .enumerate()
+        .filter_map(|(i, o)| o.map(|v| (i, v)))
+        .collect();
+    let fill = |i: usize| -> f64 {
+        if known.is_empty() {
+            return 0.0;
+        }
+        let after = known.partition_point(|&(j, _)| j < i);
+        match (after.checked_sub(1).map(|a| known[a]), known.get(after)) {
+            (Some((a, va)), Some(&(b, vb))) if b > a => {
+                va + (vb - va) * (i - a) as f64 / (b - a) as f64
+            }
+            (Some((_, va)), _) => va,
+            (None, Some(&(_, vb))) => vb,
+            (None, None) => 0.0,
+        }
+    };
+    let points = st
+        .iter()
+        .enumerate()
+        .map(|(i, &(q, t))| {
+            let d = offset[i].unwrap_or_else(|| fill(i));
+            [q[0] - t[1] * d, q[1] + t[0] * d]
+        })
+        .collect();
+    Traced {
+        points,
+        coverage: covered as f64 / n as f64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn follows_the_edge_inside_the_band_and_ignores_a_crossing_one() {
+        // The true line is 9 px below the registered guess; a vertical edge
+        // crosses it (wrong tangent) and a parallel one lies outside the band.
+        let mut pts = Vec::new();
+        for i in 0..300 {
+            let x = 100.0 + i as f64;
+            pts.push(EdgePoint {
+                pos: [x, 209.0],
+                tangent: [1.0, 0.0],
+            });
+            pts.push(EdgePoint {
+                pos: [x, 240.0],
+                tangent: [1.0, 0.0],
+            });
+        }
+        for j in 0..80 {
+            pts.push(EdgePoint {
+                pos: [250.0, 170.0 + j as f64],
+                tangent: [0.0, 1.0],
+            });
+        }
+        let index = PointIndex::new(pts, 500.0, 400.0);
+        let guess = [[110.0, 200.0], [390.0, 200.0]];
+        let t = trace(&index, &guess, 20.0, None);
+        assert!(t.coverage > 0.95, "{}", t.coverage);
+        assert!(
+            t.points.iter().all(|p| (p[1] - 209.0).abs() < 0.6),
+            "{:?}",
+            &t.points[..5]
+        );
+    }
+}
