@@ -229,7 +229,9 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
         }
     }
     let index = PointIndex::new(points, w, h);
-    let sparse: Vec<[f64; 2]> = index.points.iter().step_by(4).map(|p| p.pos).collect();
+    // Every 10th edge point is plenty for registration at 1500 px and
+    // keeps CPD's point pairs (its whole cost) down.
+    let sparse: Vec<[f64; 2]> = index.points.iter().step_by(10).map(|p| p.pos).collect();
 
     host.progress(0.6, "registering the template");
     let frames: Vec<(Frame, &'static str, Vec<(usize, [f64; 2])>)> = match &anchor {
@@ -258,13 +260,13 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
             vec![],
         )],
     };
-    // Which way the product faces: the template's highest point (a car's
-    // roof sits towards its rear wheel) against the image's highest edges.
+    // Which way the product faces: the template's highest key point (a
+    // car's roof top sits towards its rear wheel) against the image's
+    // highest edges; coverage alone hardly tells a car from its mirror.
     let top_cue = top_edges_x(&index, &anchor);
     let template_top = template
-        .curves
-        .iter()
-        .flat_map(|c| c.points.iter())
+        .keypoints
+        .values()
         .min_by(|a, b| a[1].total_cmp(&b[1]))
         .map(|p| p[0]);
     let mut fits: Vec<Fit> = Vec::new();
@@ -275,7 +277,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
             let fx = ((x[0] - frame.origin[0]) * frame.u[0]
                 + (x[1] - frame.origin[1]) * frame.u[1])
                 / u2;
-            fit.score -= 0.5 * (fx - t).abs();
+            fit.score -= (fx - t).abs();
         }
         fits.push(fit);
         host.check_cancelled().ok();

@@ -45,11 +45,12 @@ fn solve4(mut m: [[f64; 5]; 4]) -> Option<[f64; 4]> {
             return None;
         }
         m.swap(c, piv);
-        for r in 0..4 {
+        let pivot = m[c];
+        for (r, row) in m.iter_mut().enumerate() {
             if r != c {
-                let f = m[r][c] / m[c][c];
-                for k in c..5 {
-                    m[r][k] -= f * m[c][k];
+                let f = row[c] / pivot[c];
+                for (v, pv) in row.iter_mut().zip(&pivot).skip(c) {
+                    *v -= f * pv;
                 }
             }
         }

@@ -60,12 +60,19 @@ impl Deformation {
         let mut out = p;
         let k = -0.5 / (self.beta * self.beta);
         for (b, w) in self.base.iter().zip(&self.w) {
-            let g = (k * ((z[0] - b[0]).powi(2) + (z[1] - b[1]).powi(2))).exp();
+            let g = gauss(k * ((z[0] - b[0]).powi(2) + (z[1] - b[1]).powi(2)));
             out[0] += g * w[0] * self.scale;
             out[1] += g * w[1] * self.scale;
         }
         out
     }
+}
+
+/// exp(e) for e ≤ 0, flushed to zero below e⁻¹⁸ (1.5·10⁻⁸): far pairs
+/// change nothing, and skipping their exp is most of CPD's time (it also
+/// keeps subnormal numbers, ~100× slower to compute with, out).
+fn gauss(e: f64) -> f64 {
+    if e < -18.0 { 0.0 } else { e.exp() }
 }
 
 /// Register template points `y0` (already placed by the anchor) to image
@@ -100,7 +107,7 @@ pub fn cpd(
     let (beta, sigma0) = (p.beta / scale, p.sigma0 / scale);
     let kb = -0.5 / (beta * beta);
     let g = Mat::<f64>::from_fn(m, m, |i, j| {
-        (kb * ((y0[i][0] - y0[j][0]).powi(2) + (y0[i][1] - y0[j][1]).powi(2))).exp()
+        gauss(kb * ((y0[i][0] - y0[j][0]).powi(2) + (y0[i][1] - y0[j][1]).powi(2)))
     });
     let mut w = Mat::<f64>::zeros(m, 2);
     let mut y = y0.to_vec();
@@ -119,9 +126,8 @@ pub fn cpd(
         for (k, xn) in x.iter().enumerate() {
             let mut den = c;
             for (j, yj) in y.iter().enumerate() {
-                let e = (ks * ((xn[0] - yj[0]).powi(2) + (xn[1] - yj[1]).powi(2))).exp();
-                col[j] = e;
-                den += e;
+                col[j] = gauss(ks * ((xn[0] - yj[0]).powi(2) + (xn[1] - yj[1]).powi(2)));
+                den += col[j];
             }
             for j in 0..m {
                 let q = col[j] / den;

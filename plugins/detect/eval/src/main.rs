@@ -109,6 +109,8 @@ fn main() {
     let (mut all_c, mut all_r, mut all_k, mut times) = (vec![], vec![], vec![], vec![]);
     let mut lines: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
     let mut negatives = Vec::new();
+    let mut stages = Vec::new();
+    let (mut cars, mut with_wheels) = (0, 0);
     for (name, truth) in gt.as_object().into_iter().flatten() {
         if name.starts_with('_') {
             continue;
@@ -133,6 +135,15 @@ fn main() {
         let found = detect(&img, &template, &opts, &Host::detached());
         let ms = t.elapsed().as_secs_f64() * 1e3;
         times.push(ms);
+        stages.push(format!(
+            "{name}: {}",
+            found
+                .timings
+                .iter()
+                .map(|(s, t)| format!("{s} {t:.0}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
         let eval = truth.get("eval").and_then(Value::as_str).unwrap_or("");
         if eval == "negative" {
             negatives.push((name.clone(), found.confidence, found.curves.len()));
@@ -141,6 +152,10 @@ fn main() {
                 found.confidence
             );
             continue;
+        }
+        cars += 1;
+        if found.wheels.len() == 2 {
+            with_wheels += 1;
         }
         // Wheels, matched front-to-front.
         let (mut ce, mut re) = (vec![], vec![]);
@@ -153,8 +168,6 @@ fn main() {
             if let Some(d) = found.wheels.get(k) {
                 ce.push(dist([d.cx, d.cy], [cx, cy]) / width * 100.0);
                 re.push((d.r - r).abs() / r * 100.0);
-            } else {
-                ce.push(f64::NAN);
             }
         }
         let kps = &truth["keypoints"];
@@ -200,11 +213,14 @@ fn main() {
         );
         all_c.extend(ce);
         all_r.extend(re);
-        all_k.push(median(ke).unwrap_or(f64::NAN));
+        if let Some(k) = median(ke) {
+            all_k.push(k);
+        }
     }
     println!();
+    println!("overall: both wheels found on {with_wheels} of {cars} car images");
     println!(
-        "overall: wheel centre error max {} % of width (target ≤ 2), radius error max {} % (≤ 10), \
+        "overall (where found): wheel centre error max {} % of width (target ≤ 2), radius error max {} % (≤ 10), \
          key points median of per-image medians {} % of length (≤ 3), time median {} ms (< 1000)",
         fmt(all_c.iter().copied().reduce(f64::max)),
         fmt(all_r.iter().copied().reduce(f64::max)),
@@ -217,6 +233,11 @@ fn main() {
             "overall: {label} mean distance {mean:.2} % of length over {} images (≤ 1.5)",
             v.len()
         );
+    }
+    println!();
+    println!("stage times (ms):");
+    for s in stages {
+        println!("- {s}");
     }
     for (name, conf, n) in negatives {
         println!(
