@@ -16,7 +16,7 @@ use crate::hough::{self, Circle};
 use crate::quadric::{self, Piece};
 use crate::raster;
 use crate::register::{self, CpdParams, Deformation};
-use crate::select::{self, EdgePoint, PointIndex};
+use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 
 /// Detection settings.
 #[derive(Clone, Debug)]
@@ -228,6 +228,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
             });
         }
     }
+    let distances = DistanceMap::new(&points, w as usize, h as usize);
     let index = PointIndex::new(points, w, h);
     // Every 10th edge point is plenty for registration at 1500 px and
     // keeps CPD's point pairs (its whole cost) down.
@@ -271,7 +272,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
         .map(|p| p[0]);
     let mut fits: Vec<Fit> = Vec::new();
     for (frame, side, _) in frames {
-        let mut fit = place(template, frame, side, &anchor, &index, &sparse);
+        let mut fit = place(template, frame, side, &anchor, &index, &sparse, &distances);
         if let (Some(x), Some(t)) = (top_cue, template_top) {
             let u2 = frame.u[0] * frame.u[0] + frame.u[1] * frame.u[1];
             let fx = ((x[0] - frame.origin[0]) * frame.u[0]
@@ -528,6 +529,40 @@ fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
     Some([x0, y0, x1, y1])
 }
 
+/// The frame stretched by height `h` and lean `s` (frame y ↦ s·u + h·v)
+/// that brings the template's points closest to the edges.
+fn stretch(frame: Frame, samples: &[[f64; 2]], distances: &DistanceMap) -> Frame {
+    let far = (0.05 * frame.scale()) as f32;
+    let with = |h: f64, s: f64| Frame {
+        v: [
+            s * frame.u[0] + h * frame.v[0],
+            s * frame.u[1] + h * frame.v[1],
+        ],
+        ..frame
+    };
+    let cost = |f: &Frame| -> f32 {
+        samples
+            .iter()
+            .map(|&p| {
+                let d = distances.at(f.apply(p), far);
+                d * d
+            })
+            .sum()
+    };
+    let mut best = (cost(&frame), frame);
+    for hi in 0..=28 {
+        let h = 0.6 + 0.05 * hi as f64;
+        for si in -5..=5 {
+            let f = with(h, 0.05 * si as f64);
+            let c = cost(&f);
+            if c < best.0 {
+                best = (c, f);
+            }
+        }
+    }
+    best.1
+}
+
 /// Place the template by `frame`, register it, and trace every curve.
 fn place(
     template: &Template,
@@ -536,15 +571,23 @@ fn place(
     anchor: &AnchorFound,
     index: &PointIndex,
     sparse: &[[f64; 2]],
+    distances: &DistanceMap,
 ) -> Fit {
+    let mut frame = frame;
     let scale = frame.scale();
-    let mut y0: Vec<[f64; 2]> = Vec::new();
-    for c in &template.curves {
-        let chain = c.chain();
-        for s in chain.sample_by_arc_step(0.03) {
-            y0.push(frame.apply([s.point.x, s.point.y]));
-        }
+    let samples: Vec<[f64; 2]> = template
+        .curves
+        .iter()
+        .flat_map(|c| c.chain().sample_by_arc_step(0.03))
+        .map(|s| [s.point.x, s.point.y])
+        .collect();
+    if matches!(anchor, AnchorFound::Wheels(_)) {
+        // The wheels fix position, size and tilt; products still differ
+        // in height and lean (a sketch's tall cabin, a low sports car).
+        // Search those two by chamfer distance before the non-rigid step.
+        frame = stretch(frame, &samples, distances);
     }
+    let mut y0: Vec<[f64; 2]> = samples.iter().map(|&p| frame.apply(p)).collect();
     let mut anchors = Vec::new();
     if let (AnchorFound::Wheels(_), Anchor::Wheels { front, rear, .. }) = (anchor, &template.anchor)
     {
@@ -556,10 +599,14 @@ fn place(
         }
     }
     let params = CpdParams {
+        // Chosen on the evaluation set (docs/benchmarks.md): after the
+        // height/lean search the shape is close, so the motion is kept
+        // stiff (λ) and local (σ₀) — looser fits pull key points onto
+        // strong neighbours such as door pillars.
         beta: 0.3 * scale,
-        lambda: 3.0,
+        lambda: 20.0,
         outliers: 0.6,
-        sigma0: 0.06 * scale,
+        sigma0: 0.03 * scale,
         iterations: 30,
     };
     let deformation = register::cpd(&y0, sparse, &anchors, &params);

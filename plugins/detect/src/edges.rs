@@ -8,7 +8,8 @@
 //! an edge. Magnitudes are scale-normalised (× σ) and the larger of the two
 //! scales wins per pixel: the fine scale places sharp edges precisely, the
 //! coarse one keeps soft photographic edges. Then non-maximum suppression
-//! across the edge and hysteresis (strong edges seed, weak ones extend).
+//! across the edge, hysteresis (strong edges seed, weak ones extend) and
+//! thinning to one-pixel lines.
 
 use crate::raster::Rgbf;
 
@@ -127,7 +128,7 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
             + g(x0, y0 + 1) * (1.0 - fx) * fy
             + g(x0 + 1, y0 + 1) * fx * fy
     };
-    let mut thin = vec![0.0f32; w * h];
+    let mut nms = vec![0.0f32; w * h];
     for y in 1..h.saturating_sub(1) {
         for x in 1..w.saturating_sub(1) {
             let i = y * w + x;
@@ -138,13 +139,13 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
             let (s, c) = ang[i].sin_cos();
             let (fx, fy) = (x as f32, y as f32);
             if m >= sample(fx + c, fy + s) && m > sample(fx - c, fy - s) {
-                thin[i] = m;
+                nms[i] = m;
             }
         }
     }
     // Hysteresis: flood from strong pixels through weak ones.
     let mut edge = vec![false; w * h];
-    let mut stack: Vec<usize> = (0..w * h).filter(|&i| thin[i] >= p.high).collect();
+    let mut stack: Vec<usize> = (0..w * h).filter(|&i| nms[i] >= p.high).collect();
     for &i in &stack {
         edge[i] = true;
     }
@@ -157,19 +158,76 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
                     continue;
                 }
                 let j = ny as usize * w + nx as usize;
-                if !edge[j] && thin[j] >= p.low {
+                if !edge[j] && nms[j] >= p.low {
                     edge[j] = true;
                     stack.push(j);
                 }
             }
         }
     }
+    thin(&mut edge, w, h);
     Edges {
         width: w,
         height: h,
         magnitude: mag,
         angle: ang,
         edge,
+    }
+}
+
+/// Zhang–Suen thinning: non-maximum suppression leaves diagonal edges two
+/// pixels thick in places (ties between interpolated neighbours, and the
+/// seam between scales); chains need one-pixel lines.
+fn thin(edge: &mut [bool], w: usize, h: usize) {
+    let mut remove = Vec::new();
+    loop {
+        let mut changed = false;
+        for pass in 0..2 {
+            remove.clear();
+            for y in 1..h.saturating_sub(1) {
+                for x in 1..w.saturating_sub(1) {
+                    let i = y * w + x;
+                    if !edge[i] {
+                        continue;
+                    }
+                    // P2..P9 clockwise from north.
+                    let n = [
+                        edge[i - w],
+                        edge[i - w + 1],
+                        edge[i + 1],
+                        edge[i + w + 1],
+                        edge[i + w],
+                        edge[i + w - 1],
+                        edge[i - 1],
+                        edge[i - w - 1],
+                    ];
+                    let b = n.iter().filter(|&&v| v).count();
+                    if !(2..=6).contains(&b) {
+                        continue;
+                    }
+                    let a = (0..8).filter(|&k| !n[k] && n[(k + 1) % 8]).count();
+                    if a != 1 {
+                        continue;
+                    }
+                    let (p2, p4, p6, p8) = (n[0], n[2], n[4], n[6]);
+                    let ok = if pass == 0 {
+                        !(p2 && p4 && p6) && !(p4 && p6 && p8)
+                    } else {
+                        !(p2 && p4 && p8) && !(p2 && p6 && p8)
+                    };
+                    if ok {
+                        remove.push(i);
+                    }
+                }
+            }
+            for &i in &remove {
+                edge[i] = false;
+            }
+            changed |= !remove.is_empty();
+        }
+        if !changed {
+            break;
+        }
     }
 }
 

@@ -269,3 +269,77 @@ mod tests {
         );
     }
 }
+
+/// Distance (px, chamfer 3-4 approximation of Euclidean) from every pixel
+/// to the nearest edge point: scores a placement of the template in one
+/// lookup per template point.
+pub struct DistanceMap {
+    width: usize,
+    height: usize,
+    d: Vec<f32>,
+}
+
+impl DistanceMap {
+    /// The map of these points over `width × height`.
+    pub fn new(points: &[EdgePoint], width: usize, height: usize) -> Self {
+        let mut d = vec![f32::INFINITY; width * height];
+        for p in points {
+            let (x, y) = (p.pos[0] as usize, p.pos[1] as usize);
+            if x < width && y < height {
+                d[y * width + x] = 0.0;
+            }
+        }
+        let (a, b) = (1.0f32, std::f32::consts::SQRT_2);
+        for y in 0..height {
+            for x in 0..width {
+                let i = y * width + x;
+                let mut v = d[i];
+                if x > 0 {
+                    v = v.min(d[i - 1] + a);
+                }
+                if y > 0 {
+                    v = v.min(d[i - width] + a);
+                    if x > 0 {
+                        v = v.min(d[i - width - 1] + b);
+                    }
+                    if x + 1 < width {
+                        v = v.min(d[i - width + 1] + b);
+                    }
+                }
+                d[i] = v;
+            }
+        }
+        for y in (0..height).rev() {
+            for x in (0..width).rev() {
+                let i = y * width + x;
+                let mut v = d[i];
+                if x + 1 < width {
+                    v = v.min(d[i + 1] + a);
+                }
+                if y + 1 < height {
+                    v = v.min(d[i + width] + a);
+                    if x + 1 < width {
+                        v = v.min(d[i + width + 1] + b);
+                    }
+                    if x > 0 {
+                        v = v.min(d[i + width - 1] + b);
+                    }
+                }
+                d[i] = v;
+            }
+        }
+        Self { width, height, d }
+    }
+
+    /// Distance at a point; `far` outside the image.
+    pub fn at(&self, p: [f64; 2], far: f32) -> f32 {
+        if p[0] < 0.0 || p[1] < 0.0 {
+            return far;
+        }
+        let (x, y) = (p[0] as usize, p[1] as usize);
+        if x >= self.width || y >= self.height {
+            return far;
+        }
+        self.d[y * self.width + x].min(far)
+    }
+}
