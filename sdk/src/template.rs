@@ -294,3 +294,61 @@ mod tests {
         assert!(n >= 2);
     }
 }
+
+#[cfg(test)]
+mod schema {
+    use super::*;
+
+    /// The JSON Schema in docs/ and this reader require the same fields.
+    #[test]
+    fn schema_required_fields_match_the_reader() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/template.schema.json");
+        let schema: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let mut required: Vec<&str> = schema["required"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        required.sort();
+        let minimal = serde_json::json!({
+            "format": 1, "id": "com.acme.x", "version": "1", "kind": "x",
+            "anchor": {"type": "box"}, "keypoints": {"a": [0, 0], "b": [1, 0]},
+            "curves": [{"label": "l", "from": "a", "to": "b", "points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]}]
+        });
+        let mut needed = Vec::new();
+        for key in minimal.as_object().unwrap().keys() {
+            let mut v = minimal.clone();
+            v.as_object_mut().unwrap().remove(key);
+            if Template::from_json(&v.to_string(), "t").is_err() {
+                needed.push(key.as_str());
+            }
+        }
+        needed.sort();
+        assert_eq!(required, needed);
+        let curve_required: Vec<&str> = schema["properties"]["curves"]["items"]["required"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        assert_eq!(curve_required, ["label", "from", "to", "points"]);
+    }
+}
+
+#[cfg(test)]
+mod guide {
+    use super::*;
+
+    /// The example in docs/template-guide.md is a template that reads.
+    #[test]
+    fn guide_example_reads() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/template-guide.md");
+        let text = std::fs::read_to_string(path).unwrap();
+        let start = text.find("```json\n").expect("a json block") + 8;
+        let end = start + text[start..].find("```").unwrap();
+        let t = Template::from_json(&text[start..end], "template-guide.md").unwrap();
+        assert_eq!(t.id, "com.acme.bottle");
+    }
+}

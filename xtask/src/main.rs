@@ -165,9 +165,35 @@ fn demo() -> Result<(), String> {
         .arg(&warped_curves)
         .arg("-o")
         .arg(&after))?;
+    // Detection on the same photo: the curves it finds, drawn.
+    let detected = demo.join("detected.png");
+    let detected_curves = demo.join("detected.curves.json");
+    let detected_overlay = demo.join("detected-overlay.png");
+    run(restyle()
+        .arg("apply")
+        .arg("detect")
+        .arg(&image)
+        .arg("--save-curves")
+        .arg(&detected_curves)
+        .arg("-o")
+        .arg(&detected))?;
+    run(restyle()
+        .arg("apply")
+        .arg("overlay")
+        .arg(&detected)
+        .arg("--curves")
+        .arg(&detected_curves)
+        .arg("show=source")
+        .arg("-o")
+        .arg(&detected_overlay))?;
     println!("before, with its curves:  {}", before.display());
     println!("warped (roof lowered):    {}", warped.display());
     println!("after, with its curves:   {}", after.display());
+    println!(
+        "detected character lines: {} ({})",
+        detected_overlay.display(),
+        detected_curves.display()
+    );
     Ok(())
 }
 

@@ -235,7 +235,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     let sparse: Vec<[f64; 2]> = index.points.iter().step_by(10).map(|p| p.pos).collect();
 
     host.progress(0.6, "registering the template");
-    let frames: Vec<(Frame, &'static str, Vec<(usize, [f64; 2])>)> = match &anchor {
+    let frames: Vec<(Frame, &'static str)> = match &anchor {
         AnchorFound::Wheels(p) => {
             let (l, r) = ([p.left.cx, p.left.cy], [p.right.cx, p.right.cy]);
             let frame = |f: [f64; 2], b: [f64; 2]| {
@@ -246,10 +246,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
                 }
                 Frame { origin: f, u, v }
             };
-            vec![
-                (frame(l, r), "left", vec![]),
-                (frame(r, l), "right", vec![]),
-            ]
+            vec![(frame(l, r), "left"), (frame(r, l), "right")]
         }
         AnchorFound::Box(b) => vec![(
             Frame {
@@ -258,7 +255,6 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
                 v: [0.0, b[3] - b[1]],
             },
             "",
-            vec![],
         )],
     };
     // Which way the product faces: the template's highest key point (a
@@ -271,7 +267,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
         .min_by(|a, b| a[1].total_cmp(&b[1]))
         .map(|p| p[0]);
     let mut fits: Vec<Fit> = Vec::new();
-    for (frame, side, _) in frames {
+    for (frame, side) in frames {
         let mut fit = place(template, frame, side, &anchor, &index, &sparse, &distances);
         if let (Some(x), Some(t)) = (top_cue, template_top) {
             let u2 = frame.u[0] * frame.u[0] + frame.u[1] * frame.u[1];

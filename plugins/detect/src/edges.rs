@@ -211,9 +211,9 @@ fn thin(edge: &mut [bool], w: usize, h: usize) {
                     }
                     let (p2, p4, p6, p8) = (n[0], n[2], n[4], n[6]);
                     let ok = if pass == 0 {
-                        !(p2 && p4 && p6) && !(p4 && p6 && p8)
+                        !(p4 && p6 && (p2 || p8))
                     } else {
-                        !(p2 && p4 && p8) && !(p2 && p6 && p8)
+                        !(p2 && p8 && (p4 || p6))
                     };
                     if ok {
                         remove.push(i);

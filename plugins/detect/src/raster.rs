@@ -49,13 +49,8 @@ pub fn working(img: &Image) -> Working {
     let rgb = to_rgbf(img);
     let scale = img.width() as f64 / WORK_WIDTH as f64;
     let h = ((img.height() as f64 / scale).round() as u32).max(1);
-    let filter = if scale < 1.0 {
-        // Upscaling small cut-outs: smooth, no ringing halos for the edges.
-        image::imageops::FilterType::Triangle
-    } else {
-        image::imageops::FilterType::Triangle
-    };
-    let rgb = image::imageops::resize(&rgb, WORK_WIDTH, h, filter);
-    let scale = img.width() as f64 / WORK_WIDTH as f64;
+    // Triangle both ways: smooth when upscaling small cut-outs (no
+    // ringing halos for the edge detector), area-like when downscaling.
+    let rgb = image::imageops::resize(&rgb, WORK_WIDTH, h, image::imageops::FilterType::Triangle);
     Working { rgb, scale }
 }

@@ -232,44 +232,6 @@ pub fn trace(index: &PointIndex, poly: &[[f64; 2]], band: f64, axis: Option<[f64
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn follows_the_edge_inside_the_band_and_ignores_a_crossing_one() {
-        // The true line is 9 px below the registered guess; a vertical edge
-        // crosses it (wrong tangent) and a parallel one lies outside the band.
-        let mut pts = Vec::new();
-        for i in 0..300 {
-            let x = 100.0 + i as f64;
-            pts.push(EdgePoint {
-                pos: [x, 209.0],
-                tangent: [1.0, 0.0],
-            });
-            pts.push(EdgePoint {
-                pos: [x, 240.0],
-                tangent: [1.0, 0.0],
-            });
-        }
-        for j in 0..80 {
-            pts.push(EdgePoint {
-                pos: [250.0, 170.0 + j as f64],
-                tangent: [0.0, 1.0],
-            });
-        }
-        let index = PointIndex::new(pts, 500.0, 400.0);
-        let guess = [[110.0, 200.0], [390.0, 200.0]];
-        let t = trace(&index, &guess, 20.0, None);
-        assert!(t.coverage > 0.95, "{}", t.coverage);
-        assert!(
-            t.points.iter().all(|p| (p[1] - 209.0).abs() < 0.6),
-            "{:?}",
-            &t.points[..5]
-        );
-    }
-}
-
 /// Distance (px, chamfer 3-4 approximation of Euclidean) from every pixel
 /// to the nearest edge point: scores a placement of the template in one
 /// lookup per template point.
@@ -341,5 +303,43 @@ impl DistanceMap {
             return far;
         }
         self.d[y * self.width + x].min(far)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn follows_the_edge_inside_the_band_and_ignores_a_crossing_one() {
+        // The true line is 9 px below the registered guess; a vertical edge
+        // crosses it (wrong tangent) and a parallel one lies outside the band.
+        let mut pts = Vec::new();
+        for i in 0..300 {
+            let x = 100.0 + i as f64;
+            pts.push(EdgePoint {
+                pos: [x, 209.0],
+                tangent: [1.0, 0.0],
+            });
+            pts.push(EdgePoint {
+                pos: [x, 240.0],
+                tangent: [1.0, 0.0],
+            });
+        }
+        for j in 0..80 {
+            pts.push(EdgePoint {
+                pos: [250.0, 170.0 + j as f64],
+                tangent: [0.0, 1.0],
+            });
+        }
+        let index = PointIndex::new(pts, 500.0, 400.0);
+        let guess = [[110.0, 200.0], [390.0, 200.0]];
+        let t = trace(&index, &guess, 20.0, None);
+        assert!(t.coverage > 0.95, "{}", t.coverage);
+        assert!(
+            t.points.iter().all(|p| (p[1] - 209.0).abs() < 0.6),
+            "{:?}",
+            &t.points[..5]
+        );
     }
 }
