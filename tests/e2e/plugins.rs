@@ -91,7 +91,10 @@ fn templates_are_listed_from_the_template_path() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("bottle.json"),
-        r#"{"id":"com.acme.bottle","version":"2","kind":"bottle"}"#,
+        r#"{"format": 1, "id": "com.acme.bottle", "version": "2", "kind": "bottle",
+            "anchor": {"type": "box"}, "keypoints": {"a": [0, 0], "b": [1, 0]},
+            "curves": [{"label": "top", "from": "a", "to": "b",
+                        "points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]}]}"#,
     )
     .unwrap();
     let r = run(restyle(home.path(), &[])

@@ -74,7 +74,8 @@ impl PointIndex {
 /// The curve found along one registered template curve.
 #[derive(Clone, Debug)]
 pub struct Traced {
-    /// Points of the result, one per station (gaps interpolated).
+    /// Points of the result, one per station from the first to the last
+    /// station with an edge (gaps between interpolated).
     pub points: Vec<[f64; 2]>,
     /// Fraction of stations backed by an edge point.
     pub coverage: f64,
@@ -218,9 +219,17 @@ pub fn trace(index: &PointIndex, poly: &[[f64; 2]], band: f64, axis: Option<[f64
             (None, None) => 0.0,
         }
     };
+    // Ends without edges are not invented: the curve stops where the
+    // edges stop (unless too little is left to be a curve).
+    let (first, last) = match (known.first(), known.last()) {
+        (Some(&(a, _)), Some(&(b, _))) if (b - a + 1) * 10 >= n * 3 => (a, b),
+        _ => (0, n - 1),
+    };
     let points = st
         .iter()
         .enumerate()
+        .take(last + 1)
+        .skip(first)
         .map(|(i, &(q, t))| {
             let d = offset[i].unwrap_or_else(|| fill(i));
             [q[0] - t[1] * d, q[1] + t[0] * d]
