@@ -232,7 +232,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     let index = PointIndex::new(points, w, h);
     // Every 10th edge point is plenty for registration at 1500 px and
     // keeps CPD's point pairs (its whole cost) down.
-    let sparse: Vec<[f64; 2]> = index.points.iter().step_by(10).map(|p| p.pos).collect();
+    let sparse: Vec<EdgePoint> = index.points.iter().step_by(10).copied().collect();
 
     host.progress(0.6, "registering the template");
     let frames: Vec<(Frame, &'static str)> = match &anchor {
@@ -546,8 +546,10 @@ fn stretch(frame: Frame, samples: &[[f64; 2]], distances: &DistanceMap) -> Frame
             .sum()
     };
     let mut best = (cost(&frame), frame);
-    for hi in 0..=28 {
-        let h = 0.6 + 0.05 * hi as f64;
+    // Heights from 0.75 to 2 times the template's: lower, a long load bed
+    // or bonnet line can pass for the roof; cars are rarely that low.
+    for hi in 0..=25 {
+        let h = 0.75 + 0.05 * hi as f64;
         for si in -5..=5 {
             let f = with(h, 0.05 * si as f64);
             let c = cost(&f);
@@ -566,17 +568,21 @@ fn place(
     side: &'static str,
     anchor: &AnchorFound,
     index: &PointIndex,
-    sparse: &[[f64; 2]],
+    sparse: &[EdgePoint],
     distances: &DistanceMap,
 ) -> Fit {
     let mut frame = frame;
     let scale = frame.scale();
-    let samples: Vec<[f64; 2]> = template
-        .curves
-        .iter()
-        .flat_map(|c| c.chain().sample_by_arc_step(0.03))
-        .map(|s| [s.point.x, s.point.y])
-        .collect();
+    let mut samples: Vec<[f64; 2]> = Vec::new();
+    let mut dirs: Vec<[f64; 2]> = Vec::new();
+    for c in &template.curves {
+        let chain = c.chain();
+        for s in chain.sample_by_arc_step(0.03) {
+            let d = chain.derivative(s.param);
+            samples.push([s.point.x, s.point.y]);
+            dirs.push([d.x, d.y]);
+        }
+    }
     if matches!(anchor, AnchorFound::Wheels(_)) {
         // The wheels fix position, size and tilt; products still differ
         // in height and lean (a sketch's tall cabin, a low sports car).
@@ -597,15 +603,45 @@ fn place(
     let params = CpdParams {
         // Chosen on the evaluation set (docs/benchmarks.md): after the
         // height/lean search the shape is close, so the motion is kept
-        // stiff (λ) and local (σ₀) — looser fits pull key points onto
-        // strong neighbours such as door pillars.
+        // stiff (λ) and local (σ₀); with the tangent weighting below, a
+        // line is not pulled onto a strong edge that crosses it.
         beta: 0.3 * scale,
         lambda: 20.0,
         outliers: 0.6,
         sigma0: 0.03 * scale,
         iterations: 30,
     };
-    let deformation = register::cpd(&y0, sparse, &anchors, &params);
+    // Template tangents through the frame's linear part; anchors get none.
+    let unit = |a: [f64; 2]| {
+        let n = a[0].hypot(a[1]);
+        if n > 1e-12 {
+            [a[0] / n, a[1] / n]
+        } else {
+            [0.0, 0.0]
+        }
+    };
+    let mut ty: Vec<[f64; 2]> = dirs
+        .iter()
+        .map(|d| {
+            unit([
+                d[0] * frame.u[0] + d[1] * frame.v[0],
+                d[0] * frame.u[1] + d[1] * frame.v[1],
+            ])
+        })
+        .collect();
+    ty.resize(y0.len(), [0.0, 0.0]);
+    let xs: Vec<[f64; 2]> = sparse.iter().map(|e| e.pos).collect();
+    let tx: Vec<[f64; 2]> = sparse.iter().map(|e| e.tangent).collect();
+    let deformation = register::cpd(
+        &y0,
+        &xs,
+        &anchors,
+        &params,
+        Some(register::Tangents {
+            template: &ty,
+            image: &tx,
+        }),
+    );
     let mut traced = Vec::new();
     let (mut total, mut covered) = (0.0, 0.0);
     for (ci, c) in template.curves.iter().enumerate() {

@@ -25,6 +25,15 @@ pub struct CpdParams {
     pub iterations: usize,
 }
 
+/// Unit directions of the template points and of the image points.
+#[derive(Clone, Copy, Debug)]
+pub struct Tangents<'a> {
+    /// One per template point (zero for points without a direction).
+    pub template: &'a [[f64; 2]],
+    /// One per image point.
+    pub image: &'a [[f64; 2]],
+}
+
 /// The motion field found: y ↦ y + Σ_j G(y, y0_j) w_j.
 #[derive(Clone, Debug)]
 pub struct Deformation {
@@ -77,11 +86,18 @@ fn gauss(e: f64) -> f64 {
 
 /// Register template points `y0` (already placed by the anchor) to image
 /// points `x`. `anchors` pins some template points to image positions.
+///
+/// With `tangents` (unit, per template point and per image point) a pair's
+/// weight is also scaled by cos⁴ of the angle between their directions:
+/// a roof line is not drawn onto a door pillar it crosses. This is the
+/// part of PR-GLS's local shape descriptors that matters for curves;
+/// template points with a zero tangent (the anchors) match no image point.
 pub fn cpd(
     y0: &[[f64; 2]],
     x: &[[f64; 2]],
     anchors: &[(usize, [f64; 2])],
     p: &CpdParams,
+    tangents: Option<Tangents<'_>>,
 ) -> Deformation {
     let (m, n) = (y0.len(), x.len());
     if m == 0 || n == 0 {
@@ -127,6 +143,13 @@ pub fn cpd(
             let mut den = c;
             for (j, yj) in y.iter().enumerate() {
                 col[j] = gauss(ks * ((xn[0] - yj[0]).powi(2) + (xn[1] - yj[1]).powi(2)));
+                if let Some(t) = &tangents
+                    && col[j] > 0.0
+                {
+                    let (a, b) = (t.template[j], t.image[k]);
+                    let c = (a[0] * b[0] + a[1] * b[1]).abs();
+                    col[j] *= (c * c) * (c * c);
+                }
                 den += col[j];
             }
             for j in 0..m {
@@ -220,7 +243,7 @@ mod tests {
             sigma0: 30.0,
             iterations: 60,
         };
-        let d = cpd(&y0, &x, &[(0, f(y0[0]))], &params);
+        let d = cpd(&y0, &x, &[(0, f(y0[0]))], &params, None);
         let after: f64 = y0.iter().map(|&p| near(d.apply(p))).sum::<f64>() / 60.0;
         let slide: f64 = y0.iter().map(|&p| dist(d.apply(p), f(p))).sum::<f64>() / 60.0;
         assert!(before > 10.0, "{before}");
