@@ -4,7 +4,7 @@
 //! radius errors, key-point errors, line distances and time.
 //!
 //! ```text
-//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template ID]
+//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template ID] [--verbose]
 //! ```
 //! Images are looked for in `DIR/images/` and `DIR/`. Errors are relative:
 //! wheels as % of the image width (radius as % of the true radius), key
@@ -67,7 +67,7 @@ fn fmt(v: Option<f64>) -> String {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let Some(dir) = args.first().filter(|a| !a.starts_with("--")) else {
-        eprintln!("usage: detect-eval DIR [--debug OUT] [--template ID]");
+        eprintln!("usage: detect-eval DIR [--debug OUT] [--template ID] [--verbose]");
         std::process::exit(2);
     };
     let flag = |name: &str| {
@@ -78,6 +78,7 @@ fn main() {
     };
     let dir = PathBuf::from(dir);
     let debug = flag("--debug").map(PathBuf::from);
+    let verbose = args.iter().any(|a| a == "--verbose");
     let template_id = flag("--template").unwrap_or_else(|| restyle_detect::DEFAULT_TEMPLATE.into());
     let gt_path = dir.join("ground_truth.json");
     let gt: Value = match std::fs::read_to_string(&gt_path)
@@ -176,10 +177,19 @@ fn main() {
             _ => width,
         };
         let mut ke = vec![];
+        let mut detail = Vec::new();
         for (k, v) in kps.as_object().into_iter().flatten() {
             if let (Some(t), Some(d)) = (xy(&v["xy"]), found.keypoints.get(k)) {
-                ke.push(dist(t, *d) / length * 100.0);
+                let e = dist(t, *d) / length * 100.0;
+                ke.push(e);
+                detail.push(format!("{k} {e:.1}"));
             }
+        }
+        if verbose {
+            eprintln!(
+                "{name}: key point errors (% of length): {}",
+                detail.join(", ")
+            );
         }
         let mut cells = Vec::new();
         for label in ["roof_line", "belt_line", "rocker_line"] {
