@@ -18,6 +18,10 @@ use crate::raster;
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 
+/// A template curve with less of its length on image edges than this is
+/// reported as not found instead of returned.
+pub const MIN_CURVE_COVERAGE: f64 = 0.2;
+
 /// Detection settings.
 #[derive(Clone, Debug)]
 pub struct Options {
@@ -257,32 +261,45 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
             "",
         )],
     };
-    // Which way the product faces: the template's highest key point (a
-    // car's roof top sits towards its rear wheel) against the image's
-    // highest edges; coverage alone hardly tells a car from its mirror.
+    // Which way the product faces. Coverage alone hardly tells a car from
+    // its mirror image; the template's highest key point does: a car's
+    // roof top lies behind the middle of the wheelbase (frame x 0.63 in
+    // the car template), so the placement that puts the image's highest
+    // edges on the same side of the middle wins. Coverage decides only
+    // when the highest edges sit at the middle.
     let top_cue = top_edges_x(&index, &anchor);
     let template_top = template
         .keypoints
         .values()
         .min_by(|a, b| a[1].total_cmp(&b[1]))
         .map(|p| p[0]);
-    let mut fits: Vec<Fit> = Vec::new();
+    let mut fits: Vec<(Fit, Option<f64>)> = Vec::new();
     for (frame, side) in frames {
-        let mut fit = place(template, frame, side, &anchor, &index, &sparse, &distances);
-        if let (Some(x), Some(t)) = (top_cue, template_top) {
+        let fit = place(template, frame, side, &anchor, &index, &sparse, &distances);
+        let fx = top_cue.map(|x| {
             let u2 = frame.u[0] * frame.u[0] + frame.u[1] * frame.u[1];
-            let fx = ((x[0] - frame.origin[0]) * frame.u[0]
-                + (x[1] - frame.origin[1]) * frame.u[1])
-                / u2;
-            fit.score -= (fx - t).abs();
-        }
-        fits.push(fit);
+            ((x[0] - frame.origin[0]) * frame.u[0] + (x[1] - frame.origin[1]) * frame.u[1]) / u2
+        });
+        fits.push((fit, fx));
         host.check_cancelled().ok();
     }
     clock.lap("register + select");
+    let facing = |fx: Option<f64>| match (fx, template_top) {
+        (Some(fx), Some(t)) if (fx - 0.5).abs() > 0.02 && (t - 0.5).abs() > 0.02 => {
+            Some((fx > 0.5) == (t > 0.5))
+        }
+        _ => None,
+    };
     let best = fits
         .into_iter()
-        .max_by(|a, b| a.score.total_cmp(&b.score))
+        .max_by(|a, b| {
+            let (fa, fb) = (facing(a.1), facing(b.1));
+            match (fa, fb) {
+                (Some(x), Some(y)) if x != y => x.cmp(&y),
+                _ => a.0.score.total_cmp(&b.0.score),
+            }
+        })
+        .map(|(f, _)| f)
         .expect("at least one placement");
     dbg.registration(&work.rgb, &index, template, &best.frame, &best.deformation);
 
@@ -292,6 +309,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     let mut ends: BTreeMap<&str, Vec<[f64; 2]>> = BTreeMap::new();
     let mut total_len = 0.0;
     let mut covered_len = 0.0;
+    let mut missing: Vec<&str> = Vec::new();
     for (ci, tr) in &best.traced {
         let tc = &template.curves[*ci];
         let pts: Vec<[f64; 2]> = tr.points.iter().map(|&p| to_input(p)).collect();
@@ -299,6 +317,12 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
         let len = tr.points.len() as f64;
         total_len += len;
         covered_len += len * tr.coverage;
+        out.curve_confidence.push((tc.label.clone(), tr.coverage));
+        if tr.coverage < MIN_CURVE_COVERAGE {
+            // Mostly guessed from the template: not a found line.
+            missing.push(tc.label.as_str());
+            continue;
+        }
         ends.entry(tc.from.as_str()).or_default().push(pts[0]);
         ends.entry(tc.to.as_str())
             .or_default()
@@ -308,8 +332,14 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
         curve
             .extra
             .insert("confidence".into(), serde_json::json!(round3(tr.coverage)));
-        out.curve_confidence.push((tc.label.clone(), tr.coverage));
         out.curves.push(curve);
+    }
+    if !missing.is_empty() {
+        out.warnings.push(format!(
+            "not found (under {:.0} % of the line on image edges): {}",
+            MIN_CURVE_COVERAGE * 100.0,
+            missing.join(", ")
+        ));
     }
     let coverage = if total_len > 0.0 {
         covered_len / total_len

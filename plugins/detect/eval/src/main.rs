@@ -190,6 +190,15 @@ fn main() {
                 "{name}: key point errors (% of length): {}",
                 detail.join(", ")
             );
+            eprintln!(
+                "{name}: curve confidence: {}",
+                found
+                    .curve_confidence
+                    .iter()
+                    .map(|(l, c)| format!("{l} {c:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
         }
         let mut cells = Vec::new();
         for label in ["roof_line", "belt_line", "rocker_line"] {
