@@ -123,17 +123,19 @@ fn red() -> Color {
 impl Debug {
     /// Stage images into `dir` (created if missing), or nowhere.
     pub fn new(dir: Option<&Path>) -> Self {
-        let d = Self {
+        let mut d = Self {
             dir: dir.map(Path::to_owned),
             errors: RefCell::new(Vec::new()),
         };
         if let Some(dir) = &d.dir
             && let Err(e) = std::fs::create_dir_all(dir)
         {
+            // One warning, then no more attempts.
             d.errors.borrow_mut().push(format!(
                 "debug images: cannot create {}: {e}",
                 dir.display()
             ));
+            d.dir = None;
         }
         d
     }

@@ -10,6 +10,9 @@ pub type Rgbf = ImageBuffer<Rgb<f32>, Vec<f32>>;
 /// The paper's working width.
 pub const WORK_WIDTH: u32 = 1500;
 
+/// Largest working height (a 1:4 upright product at full width).
+pub const MAX_HEIGHT: u32 = 6000;
+
 /// The image at working size, and the factor from working to input pixels.
 pub struct Working {
     /// Pixels at working size.
@@ -47,10 +50,32 @@ pub fn to_rgbf(img: &Image) -> Rgbf {
 /// Scale to the working width (up or down), keeping the aspect ratio.
 pub fn working(img: &Image) -> Working {
     let rgb = to_rgbf(img);
-    let scale = img.width() as f64 / WORK_WIDTH as f64;
-    let h = ((img.height() as f64 / scale).round() as u32).max(1);
+    // Width 1500 as the paper normalises, unless that would make a tall,
+    // narrow picture enormous: then the height is held to MAX_HEIGHT.
+    let scale =
+        (img.width() as f64 / WORK_WIDTH as f64).max(img.height() as f64 / MAX_HEIGHT as f64);
+    let w = ((img.width() as f64 / scale).round() as u32).clamp(1, WORK_WIDTH);
+    let h = ((img.height() as f64 / scale).round() as u32).clamp(1, MAX_HEIGHT);
     // Triangle both ways: smooth when upscaling small cut-outs (no
     // ringing halos for the edge detector), area-like when downscaling.
-    let rgb = image::imageops::resize(&rgb, WORK_WIDTH, h, image::imageops::FilterType::Triangle);
+    let rgb = image::imageops::resize(&rgb, w, h, image::imageops::FilterType::Triangle);
     Working { rgb, scale }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn working_size_is_width_1500_but_never_enormous() {
+        let wide = Image::blank(300, 200, ColorLayout::Rgb, 8);
+        let w = working(&wide);
+        assert_eq!((w.rgb.width(), w.rgb.height()), (1500, 1000));
+        assert!((w.scale - 0.2).abs() < 1e-12);
+        // A 3 × 2000 sliver would be 1500 × 1 000 000 at full width.
+        let tall = Image::blank(3, 2000, ColorLayout::Rgba, 16);
+        let t = working(&tall);
+        assert!(t.rgb.height() <= MAX_HEIGHT && t.rgb.width() >= 1);
+        assert!((t.rgb.height() as f64 * t.scale - 2000.0).abs() < 1.0);
+    }
 }
