@@ -695,3 +695,78 @@ fn place(
         front_is: side,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use restyle_sdk::{ColorLayout, Pixels};
+
+    /// A red upright cylinder with a domed shoulder on white, the way a
+    /// product shot of a gas cylinder looks, 300 × 800.
+    fn cylinder() -> Image {
+        let (w, h) = (300u32, 800u32);
+        let inside = |x: f64, y: f64| {
+            let (l, r, top, bottom) = (60.0, 240.0, 160.0, 740.0);
+            if y > bottom || x < l || x > r {
+                return false;
+            }
+            if y >= top {
+                return true;
+            }
+            // Dome: an ellipse cap from the shoulder up to y = 100, then
+            // a collar 110..190 wide up to y = 60.
+            let (cx, a, b) = (150.0, 90.0, 60.0);
+            let dome = ((x - cx) / a).powi(2) + ((y - top) / b).powi(2) <= 1.0;
+            dome || ((110.0..=190.0).contains(&x) && y >= 60.0)
+        };
+        let mut px = Vec::with_capacity((w * h * 3) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let c = if inside(x as f64 + 0.5, y as f64 + 0.5) {
+                    [200, 40, 30]
+                } else {
+                    [255, 255, 255]
+                };
+                px.extend_from_slice(&c);
+            }
+        }
+        Image::new(w, h, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+    }
+
+    #[test]
+    fn a_box_anchored_template_finds_a_cylinders_profiles() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../templates/gas-cylinder.json");
+        let t = Template::from_path(&path).unwrap();
+        let d = detect(&cylinder(), &t, &Options::default(), &Host::detached());
+        assert!(
+            d.confidence > 0.5,
+            "confidence {} {:?}",
+            d.confidence,
+            d.warnings
+        );
+        for (label, x) in [("left_profile", 60.0), ("right_profile", 240.0)] {
+            let c = d
+                .curves
+                .iter()
+                .find(|c| c.label == label)
+                .unwrap_or_else(|| panic!("{label}"));
+            for k in 0..=20 {
+                let p = c
+                    .source
+                    .eval(k as f64 / 20.0 * c.source.segment_count() as f64);
+                assert!((p.x - x).abs() < 4.0, "{label} at {p:?}");
+            }
+        }
+        assert!(d.wheels.is_empty() && d.front_is.is_none());
+    }
+
+    #[test]
+    fn no_wheels_no_curves() {
+        let t = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let d = detect(&cylinder(), &t, &Options::default(), &Host::detached());
+        assert!(d.curves.is_empty());
+        assert!(d.confidence < Options::default().min_confidence);
+        assert!(!d.warnings.is_empty());
+    }
+}
