@@ -18,6 +18,21 @@ use crate::raster;
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 
+/// ε of the log-brightness edges used when plain edges show no wheels in
+/// a dark picture.
+pub const LOG_EPSILON: f32 = 0.1;
+
+/// Mean brightness (0..1) below which a picture counts as dark.
+pub const DARK: f32 = 0.3;
+
+fn mean_brightness(rgb: &raster::Rgbf) -> f32 {
+    let n = (rgb.width() as usize * rgb.height() as usize).max(1) as f32;
+    rgb.pixels()
+        .map(|p| 0.299 * p.0[0] + 0.587 * p.0[1] + 0.114 * p.0[2])
+        .sum::<f32>()
+        / n
+}
+
 /// A template curve with less of its length on image edges than this is
 /// reported as not found instead of returned.
 pub const MIN_CURVE_COVERAGE: f64 = 0.2;
@@ -177,6 +192,23 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
             clock.lap("wheels");
             match pair {
                 Some(p) => Some(AnchorFound::Wheels(p)),
+                None if opts.edges.log_epsilon.is_none() && mean_brightness(&work.rgb) < DARK => {
+                    // Tyres in shadow in a dark photo: try once more with
+                    // steep log-brightness edges. Only for dark pictures:
+                    // elsewhere they are noise, and slow.
+                    let mut retry = opts.clone();
+                    retry.edges.log_epsilon = Some(LOG_EPSILON);
+                    let mut d = detect(img, template, &retry, host);
+                    d.warnings.insert(
+                        0,
+                        "dark picture without a wheel pair in the plain edges: retried on log brightness"
+                            .into(),
+                    );
+                    let mut timings = std::mem::take(&mut clock.timings);
+                    timings.extend(d.timings);
+                    d.timings = timings;
+                    return d;
+                }
                 None => {
                     out.warnings
                         .push("no pair of wheel circles found: is this a car in side view?".into());
@@ -234,9 +266,11 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     }
     let distances = DistanceMap::new(&points, w as usize, h as usize);
     let index = PointIndex::new(points, w, h);
-    // Every 10th edge point is plenty for registration at 1500 px and
-    // keeps CPD's point pairs (its whole cost) down.
-    let sparse: Vec<EdgePoint> = index.points.iter().step_by(10).copied().collect();
+    // Every 10th edge point (at most ~1500 of them) is plenty for
+    // registration at 1500 px and keeps CPD's point pairs, its whole
+    // cost, down.
+    let step = (index.points.len() / 1500).max(10);
+    let sparse: Vec<EdgePoint> = index.points.iter().step_by(step).copied().collect();
 
     host.progress(0.6, "registering the template");
     let frames: Vec<(Frame, &'static str)> = match &anchor {
