@@ -180,7 +180,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     let anchor = match &template.anchor {
         Anchor::Wheels { radius_range, .. } => {
             let cands = hough::circles(&edges, 0.02 * w, 0.15 * w, 40);
-            let pair = hough::wheel_pair(&cands, h, *radius_range).map(|p| {
+            let pair = hough::wheel_pair(&cands, (w, h), *radius_range).map(|p| {
                 let grow = |c: Circle| tyre_of(&edges, c);
                 hough::WheelPair {
                     left: grow(p.left),

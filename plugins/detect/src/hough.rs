@@ -200,9 +200,15 @@ pub struct WheelPair {
 }
 
 /// The car priors: two circles of similar radius, centres at similar
-/// height in the lower part of the picture, a plausible wheelbase in
-/// radii (`radius_range` is the template's tyre radius in wheelbases).
-pub fn wheel_pair(cands: &[Circle], height: f64, radius_range: [f64; 2]) -> Option<WheelPair> {
+/// height in the lower part of the picture, a wheelbase of at least 30 %
+/// and a radius of at least 3 % of the picture's width, at least 30 % of
+/// each outline on edges, a plausible tyre radius in wheelbases
+/// (`radius_range` is the template's).
+pub fn wheel_pair(
+    cands: &[Circle],
+    (width, height): (f64, f64),
+    radius_range: [f64; 2],
+) -> Option<WheelPair> {
     let mut best: Option<WheelPair> = None;
     for (i, a) in cands.iter().enumerate() {
         for b in &cands[i + 1..] {
@@ -220,6 +226,15 @@ pub fn wheel_pair(cands: &[Circle], height: f64, radius_range: [f64; 2]) -> Opti
                 || rel < 0.6 * radius_range[0]
                 || rel > radius_range[1]
                 || l.cy.min(r.cy) < 0.35 * height
+                // A side view fills the picture: the wheelbase is about
+                // half its width (0.47–0.64 on the evaluation cars), the
+                // tyres 5–8 % of it (rims down to 3.3 %); smaller pairs are
+                // details (lamps, holes, handles).
+                || dx < 0.3 * width
+                || mean_r < 0.03 * width
+                // A wheel shows most of its outline; a square corner
+                // draws less than a third of a circle.
+                || l.score.min(r.score) < 0.3
             {
                 continue;
             }
@@ -268,7 +283,7 @@ mod tests {
             c(600.0, 100.0, 60.0, 1.0),  // too high up
             c(1000.0, 420.0, 20.0, 1.0), // too small for its partner
         ];
-        let p = wheel_pair(&cands, 600.0, [0.07, 0.16]).unwrap();
+        let p = wheel_pair(&cands, (1200.0, 600.0), [0.07, 0.16]).unwrap();
         assert_eq!((p.left.cx, p.right.cx), (300.0, 900.0));
     }
 }

@@ -10,8 +10,10 @@ pub type Rgbf = ImageBuffer<Rgb<f32>, Vec<f32>>;
 /// The paper's working width.
 pub const WORK_WIDTH: u32 = 1500;
 
-/// Largest working height (a 1:4 upright product at full width).
-pub const MAX_HEIGHT: u32 = 6000;
+/// Largest working height: upright products (taller than wide) are
+/// normalised by their height instead, so a bottle is not a 1500 × 5000
+/// raster.
+pub const MAX_HEIGHT: u32 = 1500;
 
 /// The image at working size, and the factor from working to input pixels.
 pub struct Working {
@@ -50,8 +52,8 @@ pub fn to_rgbf(img: &Image) -> Rgbf {
 /// Scale to the working width (up or down), keeping the aspect ratio.
 pub fn working(img: &Image) -> Working {
     let rgb = to_rgbf(img);
-    // Width 1500 as the paper normalises, unless that would make a tall,
-    // narrow picture enormous: then the height is held to MAX_HEIGHT.
+    // Width 1500 as the paper normalises (its cars are wider than tall);
+    // a picture taller than wide gets height 1500 instead.
     let scale =
         (img.width() as f64 / WORK_WIDTH as f64).max(img.height() as f64 / MAX_HEIGHT as f64);
     let w = ((img.width() as f64 / scale).round() as u32).clamp(1, WORK_WIDTH);
@@ -72,10 +74,13 @@ mod tests {
         let w = working(&wide);
         assert_eq!((w.rgb.width(), w.rgb.height()), (1500, 1000));
         assert!((w.scale - 0.2).abs() < 1e-12);
-        // A 3 × 2000 sliver would be 1500 × 1 000 000 at full width.
+        // A 3 × 2000 sliver would be 1500 × 1 000 000 at full width; an
+        // upright product is normalised by its height.
         let tall = Image::blank(3, 2000, ColorLayout::Rgba, 16);
         let t = working(&tall);
         assert!(t.rgb.height() <= MAX_HEIGHT && t.rgb.width() >= 1);
         assert!((t.rgb.height() as f64 * t.scale - 2000.0).abs() < 1.0);
+        let upright = working(&Image::blank(197, 592, ColorLayout::Rgba, 8));
+        assert_eq!(upright.rgb.height(), 1500);
     }
 }
