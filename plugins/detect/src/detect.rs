@@ -11,7 +11,7 @@ use restyle_sdk::{Curve, Host, Image};
 use crate::chains::{self, Chain};
 use crate::debug::Debug;
 use crate::edges::{self, EdgeParams, Edges};
-use crate::fit::fit_chain;
+use crate::fit::{dist, fit_chain};
 use crate::hough::{self, Circle};
 use crate::quadric::{self, Piece};
 use crate::raster;
@@ -257,11 +257,8 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     clock.lap("merge");
     let mut points = Vec::new();
     for piece in &merged {
-        for i in 0..piece.points.len() {
-            points.push(EdgePoint {
-                pos: piece.points[i],
-                tangent: piece.tangent_at(i),
-            });
+        for (&pos, tangent) in piece.points.iter().zip(piece.tangents()) {
+            points.push(EdgePoint { pos, tangent });
         }
     }
     let distances = DistanceMap::new(&points, w as usize, h as usize);
@@ -301,7 +298,7 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     // the car template), so the placement that puts the image's highest
     // edges on the same side of the middle wins. Coverage decides only
     // when the highest edges sit at the middle.
-    let top_cue = top_edges_x(&index, &anchor);
+    let top_cue = top_edges(&index, &anchor);
     let template_top = template
         .keypoints
         .values()
@@ -315,7 +312,6 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
             ((x[0] - frame.origin[0]) * frame.u[0] + (x[1] - frame.origin[1]) * frame.u[1]) / u2
         });
         fits.push((fit, fx));
-        host.check_cancelled().ok();
     }
     clock.lap("register + select");
     let facing = |fx: Option<f64>| match (fx, template_top) {
@@ -450,10 +446,6 @@ fn round3(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
 /// A rim and its tyre are concentric circles, and the arch above them
 /// another; the template means the tyre. The tyre's lower half is always
 /// seen against the ground or background, the arch never has one: take
@@ -526,7 +518,7 @@ fn tyre_of(edges: &Edges, c: Circle) -> Circle {
 
 /// Mean position of the highest edge points above and around the wheels
 /// (wheel anchors only).
-fn top_edges_x(index: &PointIndex, anchor: &AnchorFound) -> Option<[f64; 2]> {
+fn top_edges(index: &PointIndex, anchor: &AnchorFound) -> Option<[f64; 2]> {
     let AnchorFound::Wheels(p) = anchor else {
         return None;
     };

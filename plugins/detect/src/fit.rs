@@ -14,11 +14,19 @@ fn p(a: [f64; 2]) -> Point {
     Point::new(a[0], a[1])
 }
 
-fn params(pts: &[[f64; 2]]) -> Vec<f64> {
-    let mut t = vec![0.0];
+/// Distance between two points.
+pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Chord-length parameters of a point run, 0 at the first point and 1 at
+/// the last: the starting parametrisation of every curve fit here.
+pub fn chord_params(pts: &[[f64; 2]]) -> Vec<f64> {
+    let mut t = Vec::with_capacity(pts.len());
     let mut s = 0.0;
+    t.push(0.0);
     for w in pts.windows(2) {
-        s += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        s += dist(w[0], w[1]);
         t.push(s);
     }
     let total = s.max(1e-12);
@@ -67,7 +75,7 @@ fn solve4(mut m: [[f64; 5]; 4]) -> Option<[f64; 4]> {
 /// with its largest error and where that is.
 pub fn fit_one(pts: &[[f64; 2]]) -> (CubicBezier, f64, usize) {
     let (a, d) = (p(pts[0]), p(pts[pts.len() - 1]));
-    let mut t = params(pts);
+    let mut t = chord_params(pts);
     let mut bez = CubicBezier([a, a.lerp(d, 1.0 / 3.0), a.lerp(d, 2.0 / 3.0), d]);
     // Tangent-distance rounds can overshoot on noisy points: keep the best
     // curve seen (by its largest error after reparametrisation).

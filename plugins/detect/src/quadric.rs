@@ -3,6 +3,7 @@
 //! within a fitting error (3 px when splitting, 5 px when merging).
 
 use crate::chains::Chain;
+use crate::fit::{chord_params, dist};
 
 /// A run of chain points and the parabola arc through them.
 #[derive(Clone, Debug)]
@@ -21,17 +22,19 @@ impl Piece {
         quad(&self.ctrl, t)
     }
 
-    /// Unit tangent of the arc at the parameter nearest to point `i`.
-    pub fn tangent_at(&self, i: usize) -> [f64; 2] {
-        let t0 = chord_params(&self.points)[i];
-        let t = newton(
-            &self.ctrl,
-            self.points[i],
-            newton(&self.ctrl, self.points[i], t0),
-        );
-        let d = deriv(&self.ctrl, t);
-        let n = d[0].hypot(d[1]).max(1e-12);
-        [d[0] / n, d[1] / n]
+    /// Unit tangent of the arc at the parameter nearest to each point.
+    pub fn tangents(&self) -> Vec<[f64; 2]> {
+        let params = chord_params(&self.points);
+        self.points
+            .iter()
+            .zip(params)
+            .map(|(&x, t0)| {
+                let t = newton(&self.ctrl, x, newton(&self.ctrl, x, t0));
+                let d = deriv(&self.ctrl, t);
+                let n = d[0].hypot(d[1]).max(1e-12);
+                [d[0] / n, d[1] / n]
+            })
+            .collect()
     }
 
     /// Length of the point run.
@@ -40,29 +43,12 @@ impl Piece {
     }
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
 fn quad(c: &[[f64; 2]; 3], t: f64) -> [f64; 2] {
     let (u, v, w) = ((1.0 - t) * (1.0 - t), 2.0 * t * (1.0 - t), t * t);
     [
         u * c[0][0] + v * c[1][0] + w * c[2][0],
         u * c[0][1] + v * c[1][1] + w * c[2][1],
     ]
-}
-
-fn chord_params(pts: &[[f64; 2]]) -> Vec<f64> {
-    let mut t = Vec::with_capacity(pts.len());
-    let mut s = 0.0;
-    t.push(0.0);
-    for w in pts.windows(2) {
-        s += dist(w[0], w[1]);
-        t.push(s);
-    }
-    let total = s.max(1e-12);
-    t.iter_mut().for_each(|v| *v /= total);
-    t
 }
 
 /// Least-squares parabola arc through `pts` with its ends on the first

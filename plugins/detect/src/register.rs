@@ -209,6 +209,7 @@ pub fn cpd(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fit::dist;
 
     #[test]
     fn an_affine_deformed_shape_registers_back() {
@@ -252,9 +253,5 @@ mod tests {
             "mean distance {after} (was {before}), slide {slide}"
         );
         assert!(dist(d.apply(y0[0]), f(y0[0])) < 1.0, "the anchor holds");
-    }
-
-    fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-        (a[0] - b[0]).hypot(a[1] - b[1])
     }
 }

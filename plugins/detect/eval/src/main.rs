@@ -13,6 +13,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use restyle_detect::fit::dist;
 use restyle_detect::{Options, detect, load_template};
 use restyle_sdk::{BezierChain, Host};
 use serde_json::Value;
@@ -20,10 +21,6 @@ use serde_json::Value;
 fn xy(v: &Value) -> Option<[f64; 2]> {
     let a = v.as_array()?;
     Some([a.first()?.as_f64()?, a.get(1)?.as_f64()?])
-}
-
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
