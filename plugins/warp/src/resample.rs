@@ -1,7 +1,9 @@
 //! Per-pixel resampling through the inverse map (paper §3.4): for each
 //! output pixel, interpolate the map bilinearly in its mesh cell, then read
 //! the source image there (bilinear or bicubic), 8/16-bit and alpha kept.
-//! Rows run in parallel.
+//! Rows run in parallel. The bilinear path is integer arithmetic in
+//! 1/65536 px (exact for 16-bit samples): the float version spent most of
+//! its time converting between floats and integers.
 
 use rayon::prelude::*;
 use restyle_sdk::{Image, Pixels, Point};
@@ -20,13 +22,6 @@ pub enum Interpolation {
 
 /// Displacement (px) below which a pixel counts as not moved.
 const STILL: f64 = 1e-3;
-
-/// `x.floor()` as an integer without the libm call baseline x86-64 makes
-/// of `floor` (no SSE4.1), which dominated the per-pixel loop.
-fn floor(x: f64) -> isize {
-    let t = x as isize;
-    if (t as f64) > x { t - 1 } else { t }
-}
 
 /// Cell index and fraction for each pixel centre along one axis.
 fn axis_cells(lines: &[f64], n: u32) -> Vec<(usize, f64)> {
@@ -69,6 +64,9 @@ fn catmull_rom(t: f64) -> [f64; 4] {
 trait Sample: Copy + Send + Sync {
     fn to_f(self) -> f32;
     fn from_f(v: f32, max: f32) -> Self;
+    fn to_u64(self) -> u64;
+    /// From a value known to lie in the type's range.
+    fn from_u64(v: u64) -> Self;
 }
 
 // `+ 0.5` then truncation rounds the non-negative clamped value: cheaper
@@ -80,6 +78,12 @@ impl Sample for u8 {
     fn from_f(v: f32, max: f32) -> Self {
         (v.clamp(0.0, max) + 0.5) as u8
     }
+    fn to_u64(self) -> u64 {
+        self as u64
+    }
+    fn from_u64(v: u64) -> Self {
+        v as u8
+    }
 }
 
 impl Sample for u16 {
@@ -89,6 +93,31 @@ impl Sample for u16 {
     fn from_f(v: f32, max: f32) -> Self {
         (v.clamp(0.0, max) + 0.5) as u16
     }
+    fn to_u64(self) -> u64 {
+        self as u64
+    }
+    fn from_u64(v: u64) -> Self {
+        v as u16
+    }
+}
+
+/// Sub-pixel resolution of the bilinear path: positions in 1/65536 px.
+/// The four weights are products of two 16-bit fractions and sum to
+/// exactly 2³², so a 16-bit sample times a weight, summed over the four
+/// taps, fits a u64 with room to spare, and a pixel that sits on a source
+/// pixel centre is copied exactly.
+const FRAC_BITS: u32 = 16;
+const ONE: u64 = 1 << FRAC_BITS;
+/// [`STILL`] in 1/65536 px.
+const STILL_FIXED: i64 = (STILL * ONE as f64) as i64;
+
+/// A coordinate in 1/65536 px, rounded to the nearest. The bias makes the
+/// truncating conversion a floor for any coordinate above −2²⁴ px; below
+/// that the pixel is clamped to the border anyway.
+#[inline(always)]
+fn fixed(v: f64) -> i64 {
+    const BIAS: f64 = (1u64 << 40) as f64;
+    ((v * ONE as f64 + (0.5 + BIAS)) as i64 - (1 << 40)).clamp(-(1 << 40), 1 << 40)
 }
 
 /// Resample every row; `CH` samples per pixel, fixed at compile time so the
@@ -100,7 +129,11 @@ fn warp_buffer<T: Sample, const CH: usize>(
     interp: Interpolation,
     max: f32,
 ) -> Vec<T> {
-    let cx = axis_cells(&map.grid.xs, w as u32);
+    // Per pixel column: its cell and the fraction across it, fixed point.
+    let cx: Vec<(usize, i64)> = axis_cells(&map.grid.xs, w as u32)
+        .into_iter()
+        .map(|(i, t)| (i, (t * ONE as f64).round() as i64))
+        .collect();
     let cy = axis_cells(&map.grid.ys, h as u32);
     let nx = map.grid.nx();
     let v = &map.values;
@@ -110,59 +143,72 @@ fn warp_buffer<T: Sample, const CH: usize>(
         .zip(cy.par_iter())
         .enumerate()
         .for_each(|(y, (row, &(j, ty)))| {
-            // The map along this pixel row at every grid column, once; each
-            // pixel is then one interpolation between two of these.
-            let line: Vec<Point> = (0..nx)
-                .map(|i| v[j * nx + i] * (1.0 - ty) + v[(j + 1) * nx + i] * ty)
+            // The map along this pixel row at every grid column, once, in
+            // fixed point and pixel-index coordinates (the centre of pixel
+            // k is k + 0.5): each pixel is then one integer interpolation
+            // between two of these, with no float-to-int conversion.
+            let line: Vec<(i64, i64)> = (0..nx)
+                .map(|i| {
+                    let s = v[j * nx + i] * (1.0 - ty) + v[(j + 1) * nx + i] * ty;
+                    (fixed(s.x - 0.5), fixed(s.y - 0.5))
+                })
                 .collect();
-            for (x, &(i, tx)) in cx.iter().enumerate() {
-                let s = line[i] * (1.0 - tx) + line[i + 1] * tx;
-                // Pixel-index coordinates: the centre of pixel k is k + 0.5.
-                let (fx, fy) = (s.x - 0.5, s.y - 0.5);
-                let o = x * CH;
-                let dst = &mut row[o..o + CH];
+            for (x, (&(i, t), dst)) in cx.iter().zip(row.chunks_exact_mut(CH)).enumerate() {
+                let (a, b) = (line[i], line[i + 1]);
+                let qx = a.0 + (((b.0 - a.0) * t) >> FRAC_BITS);
+                let qy = a.1 + (((b.1 - a.1) * t) >> FRAC_BITS);
                 // A pixel that does not really move is copied bit-exactly,
                 // not blurred by a sub-visible resampling.
-                if (fx - x as f64).abs() < STILL && (fy - y as f64).abs() < STILL {
+                if (qx - ((x as i64) << FRAC_BITS)).abs() < STILL_FIXED
+                    && (qy - ((y as i64) << FRAC_BITS)).abs() < STILL_FIXED
+                {
                     let i = (y * w + x) * CH;
                     dst.copy_from_slice(&src[i..i + CH]);
                     continue;
                 }
-                let (x0, y0) = (floor(fx), floor(fy));
-                let (ax, ay) = ((fx - x0 as f64) as f32, (fy - y0 as f64) as f32);
-                let mut acc = [0f32; CH];
                 match interp {
-                    Interpolation::Bilinear if x0 >= 0 && y0 >= 0 && x0 + 1 < wi && y0 + 1 < hi => {
-                        // Fast path: all four taps inside, no clamping.
-                        let i00 = (y0 as usize * w + x0 as usize) * CH;
-                        let i10 = i00 + CH;
-                        let i01 = i00 + w * CH;
-                        let i11 = i01 + CH;
-                        let (w00, w10) = ((1.0 - ax) * (1.0 - ay), ax * (1.0 - ay));
-                        let (w01, w11) = ((1.0 - ax) * ay, ax * ay);
+                    Interpolation::Bilinear => {
+                        let (x0, y0) = ((qx >> FRAC_BITS) as isize, (qy >> FRAC_BITS) as isize);
+                        let (ax, ay) = ((qx as u64) & (ONE - 1), (qy as u64) & (ONE - 1));
+                        let wts = [
+                            (ONE - ax) * (ONE - ay),
+                            ax * (ONE - ay),
+                            (ONE - ax) * ay,
+                            ax * ay,
+                        ];
+                        let mut acc = [1u64 << (2 * FRAC_BITS - 1); CH];
+                        if x0 >= 0 && y0 >= 0 && x0 + 1 < wi && y0 + 1 < hi {
+                            // Fast path: all four taps inside, no clamping.
+                            let i00 = (y0 as usize * w + x0 as usize) * CH;
+                            let top = &src[i00..i00 + 2 * CH];
+                            let bot = &src[i00 + w * CH..i00 + w * CH + 2 * CH];
+                            for c in 0..CH {
+                                acc[c] += wts[0] * top[c].to_u64()
+                                    + wts[1] * top[CH + c].to_u64()
+                                    + wts[2] * bot[c].to_u64()
+                                    + wts[3] * bot[CH + c].to_u64();
+                            }
+                        } else {
+                            let taps = [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)];
+                            for (&(xx, yy), &wt) in taps.iter().zip(&wts) {
+                                let xx = xx.clamp(0, wi - 1) as usize;
+                                let yy = yy.clamp(0, hi - 1) as usize;
+                                let o = (yy * w + xx) * CH;
+                                for c in 0..CH {
+                                    acc[c] += wt * src[o + c].to_u64();
+                                }
+                            }
+                        }
                         for c in 0..CH {
-                            acc[c] = w00 * src[i00 + c].to_f()
-                                + w10 * src[i10 + c].to_f()
-                                + w01 * src[i01 + c].to_f()
-                                + w11 * src[i11 + c].to_f();
+                            dst[c] = T::from_u64(acc[c] >> (2 * FRAC_BITS));
                         }
                     }
-                    Interpolation::Bilinear => {
-                        let mut tap = |xx: isize, yy: isize, wgt: f32| {
-                            let xx = xx.clamp(0, wi - 1) as usize;
-                            let yy = yy.clamp(0, hi - 1) as usize;
-                            let o = (yy * w + xx) * CH;
-                            for c in 0..CH {
-                                acc[c] += wgt * src[o + c].to_f();
-                            }
-                        };
-                        tap(x0, y0, (1.0 - ax) * (1.0 - ay));
-                        tap(x0 + 1, y0, ax * (1.0 - ay));
-                        tap(x0, y0 + 1, (1.0 - ax) * ay);
-                        tap(x0 + 1, y0 + 1, ax * ay);
-                    }
                     Interpolation::Bicubic => {
-                        let (wx, wy) = (catmull_rom(ax as f64), catmull_rom(ay as f64));
+                        let (x0, y0) = ((qx >> FRAC_BITS) as isize, (qy >> FRAC_BITS) as isize);
+                        let ax = (qx & (ONE as i64 - 1)) as f64 / ONE as f64;
+                        let ay = (qy & (ONE as i64 - 1)) as f64 / ONE as f64;
+                        let (wx, wy) = (catmull_rom(ax), catmull_rom(ay));
+                        let mut acc = [0f32; CH];
                         for (dy, wyv) in wy.iter().enumerate() {
                             let yy = (y0 + dy as isize - 1).clamp(0, hi - 1) as usize;
                             for (dx, wxv) in wx.iter().enumerate() {
@@ -174,10 +220,10 @@ fn warp_buffer<T: Sample, const CH: usize>(
                                 }
                             }
                         }
+                        for c in 0..CH {
+                            dst[c] = T::from_f(acc[c], max);
+                        }
                     }
-                }
-                for c in 0..CH {
-                    dst[c] = T::from_f(acc[c], max);
                 }
             }
         });
@@ -263,6 +309,32 @@ mod tests {
             assert_eq!(warp_image(&img, &map, interp), img);
         }
         assert_eq!(count_folds(&map).0, 0);
+    }
+
+    #[test]
+    fn sub_pixel_shift_interpolates_exactly() {
+        // v = 100·x + 1000·y read 0.25 px right and 0.5 px down: bilinear
+        // interpolation of a linear ramp is exact, so the fixed-point path
+        // must give v + 25 + 500 to the unit inside the image.
+        let (w, h) = (17u32, 11u32);
+        let px: Vec<u16> = (0..w * h)
+            .map(|i| (100 * (i % w) + 1000 * (i / w)) as u16)
+            .collect();
+        let img = Image::new(w, h, ColorLayout::Gray, Pixels::U16(px)).unwrap();
+        let mut map = NodeMap::identity(Grid::new(w as f64, h as f64, 4.0, &[], &[]));
+        for v in &mut map.values {
+            *v = *v + Point::new(0.25, 0.5);
+        }
+        let out = warp_image(&img, &map, Interpolation::Bilinear);
+        let Pixels::U16(o) = out.pixels() else {
+            panic!("16-bit")
+        };
+        for y in 0..h - 1 {
+            for x in 0..w - 1 {
+                let want = 100 * x + 1000 * y + 25 + 500;
+                assert_eq!(o[(y * w + x) as usize] as u32, want, "pixel ({x}, {y})");
+            }
+        }
     }
 
     #[test]

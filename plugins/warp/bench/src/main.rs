@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p restyle-warp-bench -- [--quick] [--peers] [--out DIR]
+//! cargo run --release -p restyle-warp-bench -- resample moderate   # resampling alone, median of 11
 //! ```
 //! Scenes: 1500×1000 with three character lines moved 20–60 px
 //! (`moderate`), the same edit ×3 (`stress`), and a 6000×4000 version
@@ -17,6 +18,7 @@ use std::time::Instant;
 
 use restyle_sdk::geometry::Point;
 use restyle_sdk::{Curve, CurvesFile, Document, Host, Image, Pixels};
+use restyle_warp::resample::{Interpolation, warp_image};
 use restyle_warp::scene::{
     character_lines, coordinate_ramp, curve_fidelity, mean_max, ramp_lookup,
 };
@@ -237,6 +239,28 @@ fn resolve(scene_name: &str) -> Value {
     json!({"cold_ms": median(cold), "warm_ms": median(warm)})
 }
 
+/// Resampling alone (map solved once, then `warp_image` timed): the figure
+/// to set against `cv2.remap`, which is also handed a finished map.
+fn resample_only(scene_name: &str, reps: usize) -> Value {
+    let s = scene(scene_name);
+    let curves = curves_of(s);
+    let opts = Options::default();
+    let (w, h) = (s.width as f64, s.height as f64);
+    let (pairs, _) = build_pairs(&curves, w, h, &opts).expect("pairs");
+    let map = restyle_warp::warp::inverse_map(&pairs, w, h, &opts).expect("map");
+    let ramp = coordinate_ramp(s.width, s.height);
+    let times: Vec<f64> = (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            let out = warp_image(&ramp, &map, Interpolation::Bilinear);
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            std::hint::black_box(out);
+            ms
+        })
+        .collect();
+    json!({"resample_only_ms": median(times)})
+}
+
 fn spawn(args: &[&str]) -> Value {
     let exe = std::env::current_exe().expect("own path");
     let out = Command::new(exe).args(args).output().expect("spawn");
@@ -320,6 +344,10 @@ fn main() {
     match args.first().map(String::as_str) {
         Some("run-one") => {
             println!("{}", run_one(&args[1], &args[2]));
+            return;
+        }
+        Some("resample") => {
+            println!("{}", resample_only(&args[1], 11));
             return;
         }
         Some("resolve") => {
