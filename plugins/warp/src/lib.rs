@@ -86,10 +86,14 @@ pub fn descriptor() -> FilterDescriptor {
         .doc("Energy the free mesh nodes minimise (solver=restyle only)."),
     )
     .param(
-        ParamSpec::float("mesh_step", "Mesh step", 4.0, 1.0, 64.0)
+        ParamSpec::float("mesh_step", "Mesh step", 0.0, 0.0, 64.0)
             .unit("px")
-            .ui_range(2.0, 16.0)
-            .doc("Spacing r of the regular grid lines (the paper uses 4)."),
+            .ui_range(0.0, 16.0)
+            .doc(
+                "Spacing r of the regular grid lines. 0 (default): the paper's r = 4 at its \
+                 1500-px working size, scaled to the image (4 px up to a 1500-px longer side, \
+                 16 px at 6000); otherwise at least 1.",
+            ),
     )
     .param(
         ParamSpec::choice(
@@ -159,7 +163,7 @@ impl Plugin for WarpPlugin {
             curves,
             width as f64,
             height as f64,
-            o.mesh_step,
+            o.step_for(width as f64, height as f64)?,
             o.smoothness,
             o.arc_step,
         )?;

@@ -27,7 +27,8 @@ pub struct Options {
     pub solver: Solver,
     /// Energy of the free nodes (Restyle solver).
     pub smoothness: Smoothness,
-    /// Grid step r, px.
+    /// Grid step r, px; 0 picks it from the image size
+    /// ([`Options::step_for`]).
     pub mesh_step: f64,
     /// Resampling filter.
     pub interpolation: Interpolation,
@@ -40,14 +41,41 @@ impl Default for Options {
         Self {
             solver: Solver::Restyle,
             smoothness: Smoothness::Harmonic,
-            mesh_step: 4.0,
+            mesh_step: 0.0,
             interpolation: Interpolation::Bilinear,
             arc_step: 0.5,
         }
     }
 }
 
+/// The paper's mesh step, px, at its working width.
+pub const PAPER_STEP: f64 = 4.0;
+/// The width the paper works at (§2: "images are normalized to ... 1500").
+const PAPER_WIDTH: f64 = 1500.0;
+
 impl Options {
+    /// The mesh step for a `width × height` image: the one set, or when 0
+    /// the paper's r = 4 scaled to the image as the paper's 1500-px working
+    /// size would (4 px up to a 1500-px longer side, 16 px at 6000).
+    /// Curve fidelity does not depend on it — extra mesh lines follow the
+    /// curves whatever the step — so a large photo keeps the map of its
+    /// 1500-px version at a fraction of the cost. `solver=paper` keeps 4.
+    pub fn step_for(&self, width: f64, height: f64) -> Result<f64, String> {
+        let r = self.mesh_step;
+        if r == 0.0 {
+            return Ok(match self.solver {
+                Solver::Paper => PAPER_STEP,
+                Solver::Restyle => PAPER_STEP * (width.max(height) / PAPER_WIDTH).max(1.0),
+            });
+        }
+        if !(1.0..=1e6).contains(&r) {
+            return Err(format!(
+                "mesh_step must be 0 (automatic) or at least 1 px, got {r}"
+            ));
+        }
+        Ok(r)
+    }
+
     /// From the filter's checked parameters.
     pub fn from_params(p: &Params) -> Self {
         let d = Self::default();
@@ -219,12 +247,13 @@ pub fn inverse_map(
     height: f64,
     opts: &Options,
 ) -> Result<NodeMap, String> {
+    let step = opts.step_for(width, height)?;
     match opts.solver {
-        Solver::Paper => crate::paper::paper_map(width, height, opts.mesh_step, pairs),
+        Solver::Paper => crate::paper::paper_map(width, height, step, pairs),
         Solver::Restyle => {
             let extra_x = crowded(pairs.iter().map(|p| p.target.x), 1.0);
             let extra_y = crowded(pairs.iter().map(|p| p.target.y), 1.0);
-            let grid = Grid::centred(width, height, opts.mesh_step, &extra_x, &extra_y);
+            let grid = Grid::centred(width, height, step, &extra_x, &extra_y);
             let positions: Vec<Point> = pairs.iter().map(|p| p.target).collect();
             let values: Vec<Point> = pairs.iter().map(|p| p.source).collect();
             Ok(System::factor(grid, &positions, opts.smoothness)?.solve(&values))

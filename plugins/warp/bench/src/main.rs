@@ -56,7 +56,13 @@ const SCENES: [Scene; 3] = [
     },
 ];
 
-const METHODS: [&str; 4] = ["restyle", "restyle-biharmonic", "restyle-r8", "paper"];
+const METHODS: [&str; 5] = [
+    "restyle",
+    "restyle-biharmonic",
+    "restyle-r4",
+    "restyle-r8",
+    "paper",
+];
 
 fn scene(name: &str) -> Scene {
     *SCENES.iter().find(|s| s.name == name).expect("known scene")
@@ -221,7 +227,9 @@ fn resolve(scene_name: &str) -> Value {
     let (pairs, _) = build_pairs(&curves, s.width as f64, s.height as f64, &opts).expect("pairs");
     // Forward map: positions on the source curves, values on the targets.
     let positions: Vec<Point> = pairs.iter().map(|p| p.source).collect();
-    let grid = restyle_warp::mesh::Grid::centred(s.width as f64, s.height as f64, 4.0, &[], &[]);
+    let (w, h) = (s.width as f64, s.height as f64);
+    let step = opts.step_for(w, h).expect("default step");
+    let grid = restyle_warp::mesh::Grid::centred(w, h, step, &[], &[]);
     let (mut cold, mut warm) = (vec![], vec![]);
     for k in 0..5 {
         let values: Vec<Point> = pairs
@@ -367,12 +375,18 @@ fn main() {
         "| scene | method | fidelity mean px | fidelity max px | border drift px | far-field mean px | folded px | solve ms | resample ms | total ms | peak MiB |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    // moderate/restyle's total time and memory, for the 24 MP ratios.
+    let mut base: Option<(f64, f64)> = None;
     for s in SCENES {
         if quick && s.name == "large" {
             continue;
         }
         let mut rows: Vec<(String, Value)> = Vec::new();
         for m in METHODS {
+            if m == "restyle-r4" && s.name != "large" {
+                // The default step is 4 px up to 1500 px: the same run.
+                continue;
+            }
             if m == "paper" && s.name == "large" {
                 // The banded LU needs ~24 GB and hours here: not run.
                 rows.push((m.into(), json!({"note": "not run: banded LU needs ~24 GB"})));
@@ -452,6 +466,20 @@ fn main() {
                 s.name,
                 ours / cv
             );
+        }
+        if s.name == "moderate" {
+            base = get("restyle", "total_ms").zip(get("restyle", "peak_mib"));
+        }
+        if let (Some((t0, m0)), "large") = (base, s.name) {
+            for m in ["restyle", "restyle-r4"] {
+                if let (Some(t), Some(mem)) = (get(m, "total_ms"), get(m, "peak_mib")) {
+                    println!(
+                        "large: {m} takes {:.1}× the time and {:.1}× the memory of moderate/restyle (16× the pixels)",
+                        t / t0,
+                        mem / m0
+                    );
+                }
+            }
         }
         let r = spawn(&["resolve", s.name]);
         if let (Some(c), Some(w)) = (r["cold_ms"].as_f64(), r["warm_ms"].as_f64()) {
