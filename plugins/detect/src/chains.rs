@@ -121,7 +121,7 @@ mod tests {
             width: w,
             height: h,
             magnitude: vec![1.0; w * h],
-            angle: vec![0.0; w * h],
+            direction: vec![[1.0, 0.0]; w * h],
             edge,
         }
     }

@@ -5,6 +5,8 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use restyle_sdk::template::{Anchor, Orientation, Template};
 use restyle_sdk::{Curve, Host, Image};
 
@@ -151,12 +153,23 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
         last: Instant::now(),
         timings: Vec::new(),
     };
-    let mut out = Detection::default();
-    let dbg = Debug::new(opts.debug.as_deref());
     host.progress(0.0, "normalising");
     let work = raster::working(img);
-    let (w, h) = (work.rgb.width() as f64, work.rgb.height() as f64);
     clock.lap("normalise");
+    detect_working(&work, template, opts, host, clock)
+}
+
+/// [`detect`] on the picture already scaled to the working size.
+fn detect_working(
+    work: &raster::Working,
+    template: &Template,
+    opts: &Options,
+    host: &Host<'_>,
+    mut clock: Clock,
+) -> Detection {
+    let mut out = Detection::default();
+    let dbg = Debug::new(opts.debug.as_deref());
+    let (w, h) = (work.rgb.width() as f64, work.rgb.height() as f64);
     host.progress(0.1, "edges");
     let edges = edges::detect(&work.rgb, &opts.edges);
     dbg.edges(&edges);
@@ -198,15 +211,12 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
                     // elsewhere they are noise, and slow.
                     let mut retry = opts.clone();
                     retry.edges.log_epsilon = Some(LOG_EPSILON);
-                    let mut d = detect(img, template, &retry, host);
+                    let mut d = detect_working(work, template, &retry, host, clock);
                     d.warnings.insert(
                         0,
                         "dark picture without a wheel pair in the plain edges: retried on log brightness"
                             .into(),
                     );
-                    let mut timings = std::mem::take(&mut clock.timings);
-                    timings.extend(d.timings);
-                    d.timings = timings;
                     return d;
                 }
                 None => {
@@ -304,15 +314,18 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
         .values()
         .min_by(|a, b| a[1].total_cmp(&b[1]))
         .map(|p| p[0]);
-    let mut fits: Vec<(Fit, Option<f64>)> = Vec::new();
-    for (frame, side) in frames {
-        let fit = place(template, frame, side, &anchor, &index, &sparse, &distances);
-        let fx = top_cue.map(|x| {
-            let u2 = frame.u[0] * frame.u[0] + frame.u[1] * frame.u[1];
-            ((x[0] - frame.origin[0]) * frame.u[0] + (x[1] - frame.origin[1]) * frame.u[1]) / u2
-        });
-        fits.push((fit, fx));
-    }
+    // The two placements are independent: one per core.
+    let fits: Vec<(Fit, Option<f64>)> = frames
+        .into_par_iter()
+        .map(|(frame, side)| {
+            let fit = place(template, frame, side, &anchor, &index, &sparse, &distances);
+            let fx = top_cue.map(|x| {
+                let u2 = frame.u[0] * frame.u[0] + frame.u[1] * frame.u[1];
+                ((x[0] - frame.origin[0]) * frame.u[0] + (x[1] - frame.origin[1]) * frame.u[1]) / u2
+            });
+            (fit, fx)
+        })
+        .collect();
     clock.lap("register + select");
     let facing = |fx: Option<f64>| match (fx, template_top) {
         (Some(fx), Some(t)) if (fx - 0.5).abs() > 0.02 && (t - 0.5).abs() > 0.02 => {
@@ -474,7 +487,7 @@ fn tyre_of(edges: &Edges, c: Circle) -> Circle {
             if d < 0.8 * c.r || d >= r_max || dy < 0.3 * d {
                 continue;
             }
-            let (sn, cs) = (edges.angle[i] as f64).sin_cos();
+            let [cs, sn] = edges.direction[i].map(f64::from);
             if ((dx * cs + dy * sn) / d).abs() > 0.8 {
                 count[d as usize] += 1.0;
             }

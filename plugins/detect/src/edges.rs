@@ -11,6 +11,8 @@
 //! across the edge, hysteresis (strong edges seed, weak ones extend) and
 //! thinning to one-pixel lines.
 
+use rayon::prelude::*;
+
 use crate::raster::Rgbf;
 
 /// Detector settings (working-scale pixels, gradient per channel in 0..1).
@@ -46,8 +48,8 @@ pub struct Edges {
     pub height: usize,
     /// Scale-normalised gradient magnitude.
     pub magnitude: Vec<f32>,
-    /// Gradient direction (radians, across the edge).
-    pub angle: Vec<f32>,
+    /// Unit gradient direction (cos, sin), across the edge.
+    pub direction: Vec<[f32; 2]>,
     /// Thin edge pixels after hysteresis.
     pub edge: Vec<bool>,
 }
@@ -68,13 +70,13 @@ impl Edges {
     }
 }
 
-fn gradient(rgb: &Rgbf, sigma: f32) -> (Vec<f32>, Vec<f32>) {
+fn gradient(rgb: &Rgbf, sigma: f32) -> (Vec<f32>, Vec<[f32; 2]>) {
     let blurred = image::imageops::blur(rgb, sigma);
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     let px = blurred.as_raw();
     let at = |x: usize, y: usize, c: usize| px[(y * w + x) * 3 + c];
     let mut mag = vec![0.0f32; w * h];
-    let mut ang = vec![0.0f32; w * h];
+    let mut ang = vec![[1.0f32, 0.0]; w * h];
     for y in 1..h.saturating_sub(1) {
         for x in 1..w.saturating_sub(1) {
             let (mut gxx, mut gyy, mut gxy) = (0.0f32, 0.0f32, 0.0f32);
@@ -96,7 +98,13 @@ fn gradient(rgb: &Rgbf, sigma: f32) -> (Vec<f32>, Vec<f32>) {
             let d = ((gxx - gyy) * (gxx - gyy) + 4.0 * gxy * gxy).sqrt();
             let lambda = 0.5 * (gxx + gyy + d);
             mag[y * w + x] = lambda.sqrt() * sigma;
-            ang[y * w + x] = 0.5 * (2.0 * gxy).atan2(gxx - gyy);
+            // The major eigenvector at half the angle of (gxx − gyy, 2gxy),
+            // by half-angle formulas: no atan2 and sin_cos per pixel.
+            if d > 0.0 {
+                let c2 = ((gxx - gyy) / d).clamp(-1.0, 1.0);
+                let (c, s) = ((0.5 * (1.0 + c2)).sqrt(), (0.5 * (1.0 - c2)).sqrt());
+                ang[y * w + x] = [c, if gxy < 0.0 { -s } else { s }];
+            }
         }
     }
     (mag, ang)
@@ -126,8 +134,9 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
         None => rgb,
     };
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
-    let (mut mag, mut ang) = gradient(rgb, p.sigmas[0]);
-    let (m2, a2) = gradient(rgb, p.sigmas[1]);
+    // The two scales are independent: one per core.
+    let ((mut mag, mut ang), (m2, a2)) =
+        rayon::join(|| gradient(rgb, p.sigmas[0]), || gradient(rgb, p.sigmas[1]));
     for i in 0..w * h {
         // Coarse scale only where it clearly beats the fine one, so sharp
         // edges keep their fine-scale position.
@@ -138,9 +147,10 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
     }
     // Non-maximum suppression with interpolated neighbours across the edge.
     let sample = |x: f32, y: f32| -> f32 {
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (x0, y0) = (x0 as isize, y0 as isize);
+        // floor by a biased truncation (x, y ≥ −1 here): `floor` is a libm
+        // call on baseline x86-64, and NMS makes millions of these.
+        let (x0, y0) = ((x + 2.0) as isize - 2, (y + 2.0) as isize - 2);
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
         let g = |xx: isize, yy: isize| {
             if xx < 0 || yy < 0 || xx as usize >= w || yy as usize >= h {
                 0.0
@@ -154,20 +164,24 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
             + g(x0 + 1, y0 + 1) * fx * fy
     };
     let mut nms = vec![0.0f32; w * h];
-    for y in 1..h.saturating_sub(1) {
-        for x in 1..w.saturating_sub(1) {
-            let i = y * w + x;
-            let m = mag[i];
-            if m < p.low {
-                continue;
+    nms.par_chunks_mut(w.max(1))
+        .enumerate()
+        .filter(|(y, _)| *y >= 1 && *y + 1 < h)
+        .for_each(|(y, row)| {
+            let inner = w.saturating_sub(1);
+            for (x, out) in row.iter_mut().enumerate().take(inner).skip(1) {
+                let i = y * w + x;
+                let m = mag[i];
+                if m < p.low {
+                    continue;
+                }
+                let [c, s] = ang[i];
+                let (fx, fy) = (x as f32, y as f32);
+                if m >= sample(fx + c, fy + s) && m > sample(fx - c, fy - s) {
+                    *out = m;
+                }
             }
-            let (s, c) = ang[i].sin_cos();
-            let (fx, fy) = (x as f32, y as f32);
-            if m >= sample(fx + c, fy + s) && m > sample(fx - c, fy - s) {
-                nms[i] = m;
-            }
-        }
-    }
+        });
     // Hysteresis: flood from strong pixels through weak ones.
     let mut edge = vec![false; w * h];
     let mut stack: Vec<usize> = (0..w * h).filter(|&i| nms[i] >= p.high).collect();
@@ -195,7 +209,7 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
         width: w,
         height: h,
         magnitude: mag,
-        angle: ang,
+        direction: ang,
         edge,
     }
 }

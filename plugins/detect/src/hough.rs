@@ -7,6 +7,8 @@
 //! 2-px centre grid and normalised by the circumference, so a score is the
 //! fraction of the circle that has edges: 1 for a complete outline.
 
+use rayon::prelude::*;
+
 use crate::edges::Edges;
 
 /// A circle found, working-scale pixels.
@@ -35,7 +37,7 @@ pub fn circles(edges: &Edges, r_min: f64, r_max: f64, keep: usize) -> Vec<Circle
     let pixels: Vec<(f64, f64, f64, f64)> = (0..edges.edge.len())
         .filter(|&i| edges.edge[i])
         .map(|i| {
-            let (s, c) = (edges.angle[i] as f64).sin_cos();
+            let [c, s] = edges.direction[i].map(f64::from);
             (
                 (i % edges.width) as f64 + 0.5,
                 (i / edges.width) as f64 + 0.5,
@@ -44,50 +46,22 @@ pub fn circles(edges: &Edges, r_min: f64, r_max: f64, keep: usize) -> Vec<Circle
             )
         })
         .collect();
-    let mut found: Vec<Circle> = Vec::new();
-    let mut acc = vec![0u32; gw * gh];
+    let mut radii = Vec::new();
     let mut r = r_min.max(3.0);
     while r <= r_max {
-        acc.iter_mut().for_each(|v| *v = 0);
-        for &(x, y, c, s) in &pixels {
-            for sign in [-1.0, 1.0] {
-                let (cx, cy) = (x + sign * r * c, y + sign * r * s);
-                if cx < 0.0 || cy < 0.0 {
-                    continue;
-                }
-                let (i, j) = ((cx / CELL) as usize, (cy / CELL) as usize);
-                if i < gw && j < gh {
-                    acc[j * gw + i] += 1;
-                }
-            }
-        }
-        // 3×3 sums absorb the quantisation of centres into cells.
-        let circumference = 2.0 * std::f64::consts::PI * r;
-        for j in 1..gh - 1 {
-            for i in 1..gw - 1 {
-                if acc[j * gw + i] == 0 {
-                    continue;
-                }
-                let mut sum = 0u32;
-                for dj in 0..3 {
-                    for di in 0..3 {
-                        sum += acc[(j + dj - 1) * gw + i + di - 1];
-                    }
-                }
-                let score = sum as f64 / circumference;
-                if score < 0.25 {
-                    continue;
-                }
-                found.push(Circle {
-                    cx: (i as f64 + 0.5) * CELL,
-                    cy: (j as f64 + 0.5) * CELL,
-                    r,
-                    score,
-                });
-            }
-        }
+        radii.push(r);
         r += (r * 0.03).max(1.0);
     }
+    // Radii are independent: spread over the cores, each worker reusing
+    // one accumulator; results come back in radius order (deterministic).
+    let per_radius: Vec<Vec<Circle>> = radii
+        .par_iter()
+        .map_init(
+            || vec![0u32; gw * gh],
+            |acc, &r| votes_at(&pixels, acc, (gw, gh), r),
+        )
+        .collect();
+    let mut found: Vec<Circle> = per_radius.into_iter().flatten().collect();
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     let mut out: Vec<Circle> = Vec::new();
     for c in found {
@@ -103,6 +77,56 @@ pub fn circles(edges: &Edges, r_min: f64, r_max: f64, keep: usize) -> Vec<Circle
         }
     }
     out
+}
+
+/// Circles of radius `r` with at least a quarter of their outline voted
+/// for, from edge pixels `(x, y, cos, sin)`.
+fn votes_at(
+    pixels: &[(f64, f64, f64, f64)],
+    acc: &mut [u32],
+    (gw, gh): (usize, usize),
+    r: f64,
+) -> Vec<Circle> {
+    acc.iter_mut().for_each(|v| *v = 0);
+    for &(x, y, c, s) in pixels {
+        for sign in [-1.0, 1.0] {
+            let (cx, cy) = (x + sign * r * c, y + sign * r * s);
+            if cx < 0.0 || cy < 0.0 {
+                continue;
+            }
+            let (i, j) = ((cx / CELL) as usize, (cy / CELL) as usize);
+            if i < gw && j < gh {
+                acc[j * gw + i] += 1;
+            }
+        }
+    }
+    // 3×3 sums absorb the quantisation of centres into cells.
+    let circumference = 2.0 * std::f64::consts::PI * r;
+    let mut found = Vec::new();
+    for j in 1..gh - 1 {
+        for i in 1..gw - 1 {
+            if acc[j * gw + i] == 0 {
+                continue;
+            }
+            let mut sum = 0u32;
+            for dj in 0..3 {
+                for di in 0..3 {
+                    sum += acc[(j + dj - 1) * gw + i + di - 1];
+                }
+            }
+            let score = sum as f64 / circumference;
+            if score < 0.25 {
+                continue;
+            }
+            found.push(Circle {
+                cx: (i as f64 + 0.5) * CELL,
+                cy: (j as f64 + 0.5) * CELL,
+                r,
+                score,
+            });
+        }
+    }
+    found
 }
 
 /// Sharpen a circle: least-squares refit of centre and radius to the edge
@@ -129,7 +153,7 @@ pub fn refine(edges: &Edges, c: Circle) -> Circle {
             if (d - c.r).abs() > 3.0 || d < 1.0 {
                 continue;
             }
-            let (s, co) = (edges.angle[i] as f64).sin_cos();
+            let [co, s] = edges.direction[i].map(f64::from);
             if ((dx * co + dy * s) / d).abs() > 0.8 {
                 pts.push((px, py));
             }

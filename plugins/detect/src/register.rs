@@ -7,8 +7,11 @@
 //! anchors (wheel centres) enter as correspondences of large weight, so
 //! the deformation can bend the body but not slide it off its wheels.
 
-use faer::Mat;
-use faer::linalg::solvers::Solve;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::{factor::lu_in_place, factor::lu_in_place_scratch};
+use faer::linalg::lu::partial_pivoting::{solve::solve_in_place, solve::solve_in_place_scratch};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
 
 /// CPD settings, in image (working) pixels.
 #[derive(Clone, Debug)]
@@ -77,11 +80,74 @@ impl Deformation {
     }
 }
 
+/// `a x = b` by LU with partial pivoting, on this thread: the detector
+/// registers its two placements on two cores, and faer's own threads
+/// inside each made the pair 3× slower than one after the other.
+fn lu_solve(mut a: Mat<f64>, mut b: Mat<f64>) -> Mat<f64> {
+    let n = a.nrows();
+    let (mut perm, mut perm_inv) = (vec![0usize; n], vec![0usize; n]);
+    let mut mem = MemBuffer::new(
+        lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
+            .or(solve_in_place_scratch::<usize, f64>(n, b.ncols(), Par::Seq)),
+    );
+    let (_, p) = lu_in_place(
+        a.as_mut(),
+        &mut perm,
+        &mut perm_inv,
+        Par::Seq,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
+    solve_in_place(
+        a.as_ref(),
+        a.as_ref(),
+        p,
+        b.as_mut(),
+        Par::Seq,
+        MemStack::new(&mut mem),
+    );
+    b
+}
+
 /// exp(e) for e ≤ 0, flushed to zero below e⁻¹⁸ (1.5·10⁻⁸): far pairs
 /// change nothing, and skipping their exp is most of CPD's time (it also
 /// keeps subnormal numbers, ~100× slower to compute with, out).
+#[inline]
 fn gauss(e: f64) -> f64 {
-    if e < -18.0 { 0.0 } else { e.exp() }
+    if e < -18.0 { 0.0 } else { exp_neg(e) }
+}
+
+/// exp(x) for x in [−18, 0], to about one unit in the last place, inline:
+/// CPD's E-step is millions of these per image, and the call into libm's
+/// exp cost several times the arithmetic here (measured: CPD 250 → 90 ms
+/// on the benchmark's hatchback).
+#[inline]
+fn exp_neg(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // k = round(x / ln 2); the bias makes truncation a floor (x ≥ −18).
+    let k = (x * std::f64::consts::LOG2_E + 64.5) as i64 - 64;
+    let r = x - k as f64 * LN2_HI - k as f64 * LN2_LO;
+    // |r| ≤ ln 2 / 2: Taylor to r¹³ leaves under 1e-16 relative error.
+    let mut p = 1.0 / 6_227_020_800.0; // 1/13!
+    for d in [
+        479_001_600.0,
+        39_916_800.0,
+        3_628_800.0,
+        362_880.0,
+        40_320.0,
+        5_040.0,
+        720.0,
+        120.0,
+        24.0,
+        6.0,
+        2.0,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + 1.0 / d;
+    }
+    p * f64::from_bits(((k + 1023) as u64) << 52)
 }
 
 /// Register template points `y0` (already placed by the anchor) to image
@@ -171,8 +237,16 @@ pub fn cpd(
             p1[i] * g[(i, j)] + if i == j { p.lambda * sigma2 } else { 0.0 }
         });
         let rhs = Mat::<f64>::from_fn(m, 2, |i, d| px[i][d] - p1[i] * y0[i][d]);
-        w = a.partial_piv_lu().solve(&rhs);
-        let gw = &g * &w;
+        w = lu_solve(a, rhs);
+        let mut gw = Mat::<f64>::zeros(m, 2);
+        matmul(
+            gw.as_mut(),
+            Accum::Replace,
+            g.as_ref(),
+            w.as_ref(),
+            1.0,
+            Par::Seq,
+        );
         for (j, yj) in y.iter_mut().enumerate() {
             *yj = [y0[j][0] + gw[(j, 0)], y0[j][1] + gw[(j, 1)]];
         }
@@ -210,6 +284,15 @@ pub fn cpd(
 mod tests {
     use super::*;
     use crate::fit::dist;
+
+    #[test]
+    fn inline_exp_matches_libm() {
+        let worst = (0..=180_000)
+            .map(|i| -(i as f64) * 1e-4)
+            .map(|x| ((exp_neg(x) - x.exp()) / x.exp()).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-15, "relative error {worst}");
+    }
 
     #[test]
     fn an_affine_deformed_shape_registers_back() {
