@@ -81,8 +81,8 @@ impl Deformation {
 }
 
 /// `a x = b` by LU with partial pivoting, on this thread: the detector
-/// registers its two placements on two cores, and faer's own threads
-/// inside each made the pair 3× slower than one after the other.
+/// already registers its two placements on two cores, and faer's own
+/// threads inside each would only oversubscribe them.
 fn lu_solve(mut a: Mat<f64>, mut b: Mat<f64>) -> Mat<f64> {
     let n = a.nrows();
     let (mut perm, mut perm_inv) = (vec![0usize; n], vec![0usize; n]);
@@ -119,8 +119,8 @@ fn gauss(e: f64) -> f64 {
 
 /// exp(x) for x in [−18, 0], to about one unit in the last place, inline:
 /// CPD's E-step is millions of these per image, and the call into libm's
-/// exp cost several times the arithmetic here (measured: CPD 250 → 90 ms
-/// on the benchmark's hatchback).
+/// exp cost several times the arithmetic here (measured with a temporary
+/// timer: CPD 250–310 → 70–80 ms per placement on the hatchback photo).
 #[inline]
 fn exp_neg(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
