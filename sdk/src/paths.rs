@@ -54,6 +54,24 @@ pub fn files_with_suffix(dir: &Path, suffix: &str) -> Vec<PathBuf> {
     files
 }
 
+/// Every readable template of product `kind` on the template path (the
+/// first file of an id wins), and one message per file skipped as broken.
+pub fn templates_of_kind(kind: &str) -> (Vec<(Template, PathBuf)>, Vec<String>) {
+    let (mut found, mut skipped): (Vec<(Template, PathBuf)>, Vec<String>) = Default::default();
+    for dir in search_path(TEMPLATE_PATH_VAR, "templates") {
+        for path in files_with_suffix(&dir, ".json") {
+            match Template::from_path(&path) {
+                Ok(t) if t.kind == kind && !found.iter().any(|(f, _)| f.id == t.id) => {
+                    found.push((t, path));
+                }
+                Ok(_) => {}
+                Err(e) => skipped.push(format!("skipped {e}")),
+            }
+        }
+    }
+    (found, skipped)
+}
+
 /// The template with this id on the template path; a path to a `.json`
 /// file is read directly. Errors list where it looked.
 pub fn find_template(id_or_path: &str) -> Result<(Template, PathBuf), String> {

@@ -47,6 +47,15 @@ fn detect_finds_the_wheels_and_lines_of_the_bundled_car_then_overlay_draws_them(
         assert!((rr - r).abs() < 0.1 * r, "radius {rr} vs {r}");
     }
     assert_eq!(file["meta"]["front_is"], "left");
+    // Every car template was tried; the hatchback is the car side view's.
+    assert_eq!(file["meta"]["template"], "org.restyle.car-side");
+    let ranking: Vec<&str> = file["meta"]["template_ranking"]
+        .as_array()
+        .expect("meta.template_ranking")
+        .iter()
+        .map(|t| t["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(ranking, ["org.restyle.car-side", "org.restyle.car-pickup"]);
     assert!(file["meta"]["confidence"].as_f64().unwrap() >= 0.35);
     let labels: Vec<&str> = file["curves"]
         .as_array()
@@ -165,7 +174,9 @@ fn templates_lists_the_car_and_the_gas_cylinder_and_a_bad_template_is_named() {
         .map(|t| t["id"].as_str().unwrap())
         .collect();
     assert!(
-        ids.contains(&"org.restyle.car-side") && ids.contains(&"org.restyle.gas-cylinder"),
+        ids.contains(&"org.restyle.car-side")
+            && ids.contains(&"org.restyle.car-pickup")
+            && ids.contains(&"org.restyle.gas-cylinder"),
         "{ids:?}"
     );
 

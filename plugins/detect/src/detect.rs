@@ -88,6 +88,10 @@ pub struct Detection {
     pub timings: Vec<(&'static str, f64)>,
     /// Things a user should know.
     pub warnings: Vec<String>,
+    /// Id of the template that was used.
+    pub template: String,
+    /// Every template tried with its confidence, best first.
+    pub ranking: Vec<(String, f64)>,
 }
 
 /// Maps the template frame into working pixels.
@@ -147,8 +151,21 @@ impl Clock {
     }
 }
 
-/// Run the whole pipeline.
+/// Run the whole pipeline with one template.
 pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>) -> Detection {
+    detect_any(img, std::slice::from_ref(template), opts, host)
+}
+
+/// Run the pipeline for several templates of a kind (the car side view
+/// and the pickup, say) and keep the most confident result. Edges, chains,
+/// quadric pieces and wheel candidates are found once; registration and
+/// selection run per template, in parallel.
+pub fn detect_any(
+    img: &Image,
+    templates: &[Template],
+    opts: &Options,
+    host: &Host<'_>,
+) -> Detection {
     let mut clock = Clock {
         last: Instant::now(),
         timings: Vec::new(),
@@ -156,20 +173,27 @@ pub fn detect(img: &Image, template: &Template, opts: &Options, host: &Host<'_>)
     host.progress(0.0, "normalising");
     let work = raster::working(img);
     clock.lap("normalise");
-    detect_working(&work, template, opts, host, clock)
+    detect_working(&work, templates, opts, host, clock)
 }
 
-/// [`detect`] on the picture already scaled to the working size.
+/// The stages every template shares.
+struct Shared<'a> {
+    work: &'a raster::Working,
+    edges: Edges,
+    pieces: Vec<Vec<Piece>>,
+    cands: Vec<Circle>,
+}
+
+/// [`detect_any`] on the picture already scaled to the working size.
 fn detect_working(
     work: &raster::Working,
-    template: &Template,
+    templates: &[Template],
     opts: &Options,
     host: &Host<'_>,
     mut clock: Clock,
 ) -> Detection {
-    let mut out = Detection::default();
     let dbg = Debug::new(opts.debug.as_deref());
-    let (w, h) = (work.rgb.width() as f64, work.rgb.height() as f64);
+    let w = work.rgb.width() as f64;
     host.progress(0.1, "edges");
     let edges = edges::detect(&work.rgb, &opts.edges);
     dbg.edges(&edges);
@@ -178,7 +202,7 @@ fn detect_working(
     dbg.chains(&work.rgb, &chains);
     clock.lap("chains");
     host.progress(0.3, "quadric pieces");
-    let mut pieces: Vec<Vec<Piece>> = chains
+    let pieces: Vec<Vec<Piece>> = chains
         .iter()
         .map(|c: &Chain| {
             quadric::split(c, opts.split_tol, 6)
@@ -190,60 +214,151 @@ fn detect_working(
     clock.lap("quadrics");
 
     host.progress(0.4, "anchoring");
-    let anchor = match &template.anchor {
+    let wheeled = |t: &Template| matches!(t.anchor, Anchor::Wheels { .. });
+    let cands = if templates.iter().any(wheeled) {
+        hough::circles(&edges, 0.02 * w, 0.15 * w, 40)
+    } else {
+        Vec::new()
+    };
+    let shared = Shared {
+        work,
+        edges,
+        pieces,
+        cands,
+    };
+    let anchors: Vec<Option<AnchorFound>> =
+        templates.iter().map(|t| anchor_of(&shared, t)).collect();
+    clock.lap("wheels");
+    if anchors.iter().all(Option::is_none)
+        && templates.iter().all(wheeled)
+        && opts.edges.log_epsilon.is_none()
+        && mean_brightness(&work.rgb) < DARK
+    {
+        // Tyres in shadow in a dark photo: try once more with steep
+        // log-brightness edges. Only for dark pictures: elsewhere they are
+        // noise, and slow.
+        let mut retry = opts.clone();
+        retry.edges.log_epsilon = Some(LOG_EPSILON);
+        let mut d = detect_working(work, templates, &retry, host, clock);
+        d.warnings.insert(
+            0,
+            "dark picture without a wheel pair in the plain edges: retried on log brightness"
+                .into(),
+        );
+        return d;
+    }
+    host.progress(0.6, "registering the template");
+    let mut out = if templates.len() == 1 {
+        let anchor = anchors.into_iter().next().flatten();
+        let mut d = finish(&shared, &templates[0], anchor, opts, host, &dbg);
+        let mut timings = std::mem::take(&mut clock.timings);
+        timings.append(&mut d.timings);
+        clock.timings = timings;
+        d.ranking = vec![(templates[0].id.clone(), d.confidence)];
+        d
+    } else {
+        // Each template on its own core; the debug images are drawn for the
+        // winner alone, by running its (deterministic) part once more.
+        let quiet = Options {
+            debug: None,
+            ..opts.clone()
+        };
+        let anchors: Vec<Option<AnchorFound>> = anchors.into_iter().collect();
+        let found: Vec<Detection> = templates
+            .par_iter()
+            .zip(anchors.into_par_iter())
+            .map(|(t, a)| finish(&shared, t, a, &quiet, host, &Debug::new(None)))
+            .collect();
+        let mut ranking: Vec<(usize, f64)> = found
+            .iter()
+            .enumerate()
+            .map(|(k, d)| (k, d.confidence))
+            .collect();
+        // Best first; ties keep the order the templates were given in.
+        ranking.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let win = ranking[0].0;
+        let mut d = if opts.debug.is_some() {
+            finish(
+                &shared,
+                &templates[win],
+                anchor_of(&shared, &templates[win]),
+                opts,
+                host,
+                &dbg,
+            )
+        } else {
+            found.into_iter().nth(win).expect("one result per template")
+        };
+        clock.lap("templates: register + select + fit");
+        d.ranking = ranking
+            .iter()
+            .map(|&(k, c)| (templates[k].id.clone(), c))
+            .collect();
+        d
+    };
+    out.timings = clock.timings;
+    out.warnings.extend(dbg.errors());
+    out
+}
+
+/// Where a template anchors on this picture: its wheel pair among the
+/// shared circle candidates, or the object's silhouette box.
+fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
+    let (w, h) = (
+        shared.work.rgb.width() as f64,
+        shared.work.rgb.height() as f64,
+    );
+    match &template.anchor {
         Anchor::Wheels { radius_range, .. } => {
-            let cands = hough::circles(&edges, 0.02 * w, 0.15 * w, 40);
-            let pair = hough::wheel_pair(&cands, (w, h), *radius_range).map(|p| {
-                let grow = |c: Circle| tyre_of(&edges, c);
-                hough::WheelPair {
+            hough::wheel_pair(&shared.cands, (w, h), *radius_range).map(|p| {
+                let grow = |c: Circle| tyre_of(&shared.edges, c);
+                AnchorFound::Wheels(hough::WheelPair {
                     left: grow(p.left),
                     right: grow(p.right),
                     ..p
-                }
-            });
-            dbg.wheels(&work.rgb, &cands, pair.as_ref());
-            clock.lap("wheels");
-            match pair {
-                Some(p) => Some(AnchorFound::Wheels(p)),
-                None if opts.edges.log_epsilon.is_none() && mean_brightness(&work.rgb) < DARK => {
-                    // Tyres in shadow in a dark photo: try once more with
-                    // steep log-brightness edges. Only for dark pictures:
-                    // elsewhere they are noise, and slow.
-                    let mut retry = opts.clone();
-                    retry.edges.log_epsilon = Some(LOG_EPSILON);
-                    let mut d = detect_working(work, template, &retry, host, clock);
-                    d.warnings.insert(
-                        0,
-                        "dark picture without a wheel pair in the plain edges: retried on log brightness"
-                            .into(),
-                    );
-                    return d;
-                }
-                None => {
-                    out.warnings
-                        .push("no pair of wheel circles found: is this a car in side view?".into());
-                    None
-                }
-            }
+                })
+            })
         }
-        Anchor::Box => {
-            let b = silhouette_box(&work.rgb);
-            clock.lap("silhouette box");
-            match b {
-                Some(b) => Some(AnchorFound::Box(b)),
-                None => {
-                    out.warnings
-                        .push("no object found apart from the background".into());
-                    None
-                }
-            }
-        }
+        Anchor::Box => silhouette_box(&shared.work.rgb).map(AnchorFound::Box),
+    }
+}
+
+/// Registration, selection and fitting of one template, from its anchor.
+fn finish(
+    shared: &Shared<'_>,
+    template: &Template,
+    anchor: Option<AnchorFound>,
+    opts: &Options,
+    host: &Host<'_>,
+    dbg: &Debug,
+) -> Detection {
+    let mut out = Detection {
+        template: template.id.clone(),
+        ..Detection::default()
     };
+    let mut clock = Clock {
+        last: Instant::now(),
+        timings: Vec::new(),
+    };
+    let work = shared.work;
+    let (w, h) = (work.rgb.width() as f64, work.rgb.height() as f64);
+    if let Anchor::Wheels { .. } = template.anchor {
+        let pair = match &anchor {
+            Some(AnchorFound::Wheels(p)) => Some(p),
+            _ => None,
+        };
+        dbg.wheels(&work.rgb, &shared.cands, pair);
+    }
     let Some(anchor) = anchor else {
-        out.timings = clock.timings;
-        out.warnings.extend(dbg.errors());
+        out.warnings.push(match template.anchor {
+            Anchor::Wheels { .. } => {
+                "no pair of wheel circles found: is this a car in side view?".into()
+            }
+            Anchor::Box => "no object found apart from the background".into(),
+        });
         return out;
     };
+    let mut pieces = shared.pieces.clone();
     // Edges inside the wheels are rims and spokes, not body lines.
     if let AnchorFound::Wheels(p) = &anchor {
         for c in [p.left, p.right] {
@@ -445,7 +560,6 @@ fn detect_working(
     }
     clock.lap("fit");
     out.timings = clock.timings;
-    out.warnings.extend(dbg.errors());
     out
 }
 
@@ -798,6 +912,83 @@ mod tests {
             }
         }
         assert!(d.wheels.is_empty() && d.front_is.is_none());
+    }
+
+    /// A line drawing of a wheel-anchored template: its curves stroked in
+    /// black, its tyres filled dark with light rims, front wheel on the
+    /// left, wheelbase 700 px.
+    fn drawing_of(t: &Template) -> Image {
+        use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
+        let (l, x0, y0) = (700.0f32, 330.0f32, 560.0f32);
+        let (w, h) = (1400u32, 720u32);
+        let at = |p: restyle_sdk::Point| (x0 + p.x as f32 * l, y0 + p.y as f32 * l);
+        let mut pix = Pixmap::new(w, h).unwrap();
+        pix.fill(Color::WHITE);
+        let mut ink = Paint::default();
+        ink.set_color_rgba8(20, 20, 20, 255);
+        ink.anti_alias = true;
+        for c in &t.curves {
+            let pts: Vec<(f32, f32)> = c.chain().points().iter().map(|&p| at(p)).collect();
+            let mut pb = PathBuilder::new();
+            pb.move_to(pts[0].0, pts[0].1);
+            for k in (1..pts.len()).step_by(3) {
+                let (a, b, e) = (pts[k], pts[k + 1], pts[k + 2]);
+                pb.cubic_to(a.0, a.1, b.0, b.1, e.0, e.1);
+            }
+            let stroke = Stroke {
+                width: 3.0,
+                ..Stroke::default()
+            };
+            pix.stroke_path(
+                &pb.finish().unwrap(),
+                &ink,
+                &stroke,
+                Transform::identity(),
+                None,
+            );
+        }
+        let Anchor::Wheels { radius, .. } = t.anchor else {
+            panic!("a wheel-anchored template")
+        };
+        let mut rim = Paint::default();
+        rim.set_color_rgba8(190, 190, 190, 255);
+        for cx in [x0, x0 + l] {
+            for (r, paint) in [(radius as f32 * l, &ink), (0.6 * radius as f32 * l, &rim)] {
+                let circle = PathBuilder::from_circle(cx, y0, r).unwrap();
+                pix.fill_path(
+                    &circle,
+                    paint,
+                    FillRule::Winding,
+                    Transform::identity(),
+                    None,
+                );
+            }
+        }
+        let px: Vec<u8> = pix
+            .pixels()
+            .iter()
+            .flat_map(|p| [p.red(), p.green(), p.blue()])
+            .collect();
+        Image::new(w, h, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+    }
+
+    #[test]
+    fn of_several_templates_the_one_drawn_wins() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let pickup = Template::from_json(crate::BUILTIN_PICKUP, "pickup").unwrap();
+        let both = [car.clone(), pickup.clone()];
+        for drawn in [&car, &pickup] {
+            let d = detect_any(
+                &drawing_of(drawn),
+                &both,
+                &Options::default(),
+                &Host::detached(),
+            );
+            assert_eq!(d.template, drawn.id, "ranking {:?}", d.ranking);
+            assert_eq!(d.ranking.len(), 2);
+            assert!(d.ranking[0].1 >= d.ranking[1].1);
+            assert_eq!(d.front_is, Some("left"));
+        }
     }
 
     #[test]

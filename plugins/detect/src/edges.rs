@@ -218,47 +218,20 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
 /// pixels thick in places (ties between interpolated neighbours, and the
 /// seam between scales); chains need one-pixel lines.
 fn thin(edge: &mut [bool], w: usize, h: usize) {
-    let mut remove = Vec::new();
     loop {
         let mut changed = false;
         for pass in 0..2 {
-            remove.clear();
-            for y in 1..h.saturating_sub(1) {
-                for x in 1..w.saturating_sub(1) {
-                    let i = y * w + x;
-                    if !edge[i] {
-                        continue;
-                    }
-                    // P2..P9 clockwise from north.
-                    let n = [
-                        edge[i - w],
-                        edge[i - w + 1],
-                        edge[i + 1],
-                        edge[i + w + 1],
-                        edge[i + w],
-                        edge[i + w - 1],
-                        edge[i - 1],
-                        edge[i - w - 1],
-                    ];
-                    let b = n.iter().filter(|&&v| v).count();
-                    if !(2..=6).contains(&b) {
-                        continue;
-                    }
-                    let a = (0..8).filter(|&k| !n[k] && n[(k + 1) % 8]).count();
-                    if a != 1 {
-                        continue;
-                    }
-                    let (p2, p4, p6, p8) = (n[0], n[2], n[4], n[6]);
-                    let ok = if pass == 0 {
-                        !(p4 && p6 && (p2 || p8))
-                    } else {
-                        !(p2 && p8 && (p4 || p6))
-                    };
-                    if ok {
-                        remove.push(i);
-                    }
-                }
-            }
+            // Each pass decides on the state before it, so rows are
+            // independent: scanned in parallel, removed afterwards.
+            let grid: &[bool] = edge;
+            let remove: Vec<usize> = (1..h.saturating_sub(1))
+                .into_par_iter()
+                .flat_map_iter(|y| {
+                    (1..w.saturating_sub(1))
+                        .map(move |x| y * w + x)
+                        .filter(move |&i| grid[i] && removable(grid, w, i, pass))
+                })
+                .collect();
             for &i in &remove {
                 edge[i] = false;
             }
@@ -267,6 +240,35 @@ fn thin(edge: &mut [bool], w: usize, h: usize) {
         if !changed {
             break;
         }
+    }
+}
+
+/// Zhang–Suen's test for edge pixel `i` (not on the border) in `pass`.
+fn removable(edge: &[bool], w: usize, i: usize, pass: usize) -> bool {
+    // P2..P9 clockwise from north.
+    let n = [
+        edge[i - w],
+        edge[i - w + 1],
+        edge[i + 1],
+        edge[i + w + 1],
+        edge[i + w],
+        edge[i + w - 1],
+        edge[i - 1],
+        edge[i - w - 1],
+    ];
+    let b = n.iter().filter(|&&v| v).count();
+    if !(2..=6).contains(&b) {
+        return false;
+    }
+    let a = (0..8).filter(|&k| !n[k] && n[(k + 1) % 8]).count();
+    if a != 1 {
+        return false;
+    }
+    let (p2, p4, p6, p8) = (n[0], n[2], n[4], n[6]);
+    if pass == 0 {
+        !(p4 && p6 && (p2 || p8))
+    } else {
+        !(p2 && p8 && (p4 || p6))
     }
 }
 

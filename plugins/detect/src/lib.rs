@@ -3,8 +3,10 @@
 //! The `detect` filter (paper §2): finds a product's character lines in a
 //! photo or drawing and fills the document with labelled cubic Bézier
 //! curves, key points, wheel circles and confidences, all in the input
-//! image's pixels. What to look for comes from a product template (data:
-//! `templates/*.json`, `docs/template-guide.md`).
+//! image's pixels. What to look for comes from product templates (data:
+//! `templates/*.json`, `docs/template-guide.md`); by default every template
+//! of kind `car` is tried and the most confident result kept
+//! ([`load_templates`], [`detect_any`]).
 //!
 //! ## How the parts fit
 //! Work happens at the paper's normalised width of 1500 px ([`raster`]).
@@ -21,8 +23,9 @@
 //!    with the largest coverage (a dynamic programme over stations).
 //! 7. [`fit`]: least-squares cubic Bézier chains.
 //!
-//! [`detect`] strings the stages together and [`debug`] draws one image
-//! per stage; [`DetectPlugin`] is the exported plugin.
+//! [`detect`] strings the stages together — stages 1–4 once, 5–7 per
+//! template, in parallel — and [`debug`] draws one image per stage;
+//! [`DetectPlugin`] is the exported plugin.
 
 pub mod chains;
 pub mod debug;
@@ -39,26 +42,84 @@ use restyle_sdk::template::Template;
 use restyle_sdk::{Document, Error, FilterDescriptor, Host, ParamSpec, Params, Plugin};
 use serde_json::json;
 
-pub use detect::{Detection, Options, detect};
+pub use detect::{Detection, Options, detect, detect_any};
 
-/// The template used when none is named.
-pub const DEFAULT_TEMPLATE: &str = "org.restyle.car-side";
+/// The templates used when none is named: every car template (by kind).
+pub const DEFAULT_TEMPLATE: &str = "car";
 
-/// The car template, compiled in so `detect` works even where no template
-/// folder is installed (a file of the same id on the path wins).
+/// The id tried first among several, and the one of [`BUILTIN_CAR`].
+pub const CAR_SIDE: &str = "org.restyle.car-side";
+
+/// The car templates, compiled in so `detect` works even where no
+/// template folder is installed (a file of the same id on the path wins).
 pub const BUILTIN_CAR: &str = include_str!("../../../templates/car-side.json");
+/// The pickup template, compiled in like [`BUILTIN_CAR`].
+pub const BUILTIN_PICKUP: &str = include_str!("../../../templates/car-pickup.json");
 
-/// Find a template by id or path; the built-in car template is the last
-/// resort for its own id.
+fn builtins() -> Vec<Template> {
+    [
+        (BUILTIN_CAR, "built-in car-side template"),
+        (BUILTIN_PICKUP, "built-in car-pickup template"),
+    ]
+    .iter()
+    .map(|(json, name)| {
+        Template::from_json(json, name).expect("bundled templates are checked by tests")
+    })
+    .collect()
+}
+
+/// Find a template by id or path; the built-in templates are the last
+/// resort for their own ids.
 pub fn load_template(id_or_path: &str) -> Result<Template, String> {
     match restyle_sdk::paths::find_template(id_or_path) {
         Ok((t, _)) => Ok(t),
-        Err(e) if id_or_path == DEFAULT_TEMPLATE => {
-            Template::from_json(BUILTIN_CAR, "built-in car-side template")
-                .map_err(|b| format!("{e}; {b}"))
-        }
-        Err(e) => Err(e),
+        Err(e) => builtins().into_iter().find(|t| t.id == id_or_path).ok_or(e),
     }
+}
+
+/// The templates a `template` parameter names, and notes about template
+/// files skipped on the way. The value is a comma-separated list of
+/// template ids, `.json` paths, or product kinds; a kind stands for every
+/// template of that kind on the template path and built in (`car`: the
+/// car side view and the pickup). Several templates are all tried and the
+/// most confident result kept.
+pub fn load_templates(spec: &str) -> Result<(Vec<Template>, Vec<String>), String> {
+    let mut out: Vec<Template> = Vec::new();
+    let mut notes = Vec::new();
+    for item in spec.split(',').map(str::trim).filter(|i| !i.is_empty()) {
+        let found = match load_template(item) {
+            Ok(t) => vec![t],
+            Err(e) if item.ends_with(".json") || item.contains('.') => return Err(e),
+            Err(e) => {
+                let (on_path, skipped) = restyle_sdk::paths::templates_of_kind(item);
+                notes.extend(skipped);
+                let mut of_kind: Vec<Template> = on_path.into_iter().map(|(t, _)| t).collect();
+                for b in builtins() {
+                    if b.kind == item && !of_kind.iter().any(|t| t.id == b.id) {
+                        of_kind.push(b);
+                    }
+                }
+                if of_kind.is_empty() {
+                    return Err(format!(
+                        "`{item}` is neither a template id nor a product kind: {e}"
+                    ));
+                }
+                // The paper's car template first, then by id: stable order,
+                // so ties go the same way every run.
+                of_kind.sort_by(|a, b| (a.id != CAR_SIDE, &a.id).cmp(&(b.id != CAR_SIDE, &b.id)));
+                of_kind
+            }
+        };
+        for t in found {
+            if !out.iter().any(|o| o.id == t.id) {
+                out.push(t);
+            }
+        }
+    }
+    if out.is_empty() {
+        return Err("no template named: give an id, a .json path or a product kind".into());
+    }
+    Ok((out, notes))
 }
 
 /// The `detect` descriptor.
@@ -73,8 +134,11 @@ pub fn descriptor() -> FilterDescriptor {
          are replaced; others are kept.",
     )
     .param(
-        ParamSpec::text("template", "Template", DEFAULT_TEMPLATE)
-            .doc("template id on the template path (`restyle templates`), or a path to a .json file"),
+        ParamSpec::text("template", "Template", DEFAULT_TEMPLATE).doc(
+            "template ids on the template path (`restyle templates`), .json paths, or a product \
+             kind (every template of that kind), comma-separated; several are all tried and the \
+             most confident kept (default `car`: the car side view and the pickup)",
+        ),
     )
     .param(
         ParamSpec::float("min_confidence", "Minimum confidence", 0.35, 0.0, 1.0)
@@ -96,8 +160,11 @@ pub fn detect_document(
     params: &Params,
     host: &Host<'_>,
 ) -> Result<Document, Error> {
-    let id = params.str("template").unwrap_or(DEFAULT_TEMPLATE);
-    let template = load_template(id)?;
+    let spec = params.str("template").unwrap_or(DEFAULT_TEMPLATE);
+    let (templates, notes) = load_templates(spec)?;
+    for n in &notes {
+        host.warn(n);
+    }
     let mut opts = Options::default();
     if let Some(c) = params.f64("min_confidence") {
         opts.min_confidence = c;
@@ -105,7 +172,7 @@ pub fn detect_document(
     if let Some(d) = params.str("debug").filter(|d| !d.is_empty()) {
         opts.debug = Some(d.into());
     }
-    let found = detect(&doc.image, &template, &opts, host);
+    let found = detect_any(&doc.image, &templates, &opts, host);
     for w in &found.warnings {
         host.warn(w);
     }
@@ -113,7 +180,19 @@ pub fn detect_document(
     doc.curves.retain(|c| !ids.contains(&c.id.as_str()));
     doc.curves.extend(found.curves.iter().cloned());
     let r = |v: f64| (v * 100.0).round() / 100.0;
-    doc.meta.insert("template".into(), json!(template.id));
+    doc.meta.insert("template".into(), json!(found.template));
+    if found.ranking.len() > 1 {
+        doc.meta.insert(
+            "template_ranking".into(),
+            json!(
+                found
+                    .ranking
+                    .iter()
+                    .map(|(id, c)| json!({"id": id, "confidence": (c * 1000.0).round() / 1000.0}))
+                    .collect::<Vec<_>>()
+            ),
+        );
+    }
     doc.meta.insert(
         "confidence".into(),
         json!((found.confidence * 1000.0).round() / 1000.0),
@@ -167,3 +246,32 @@ impl Plugin for DetectPlugin {
 }
 
 restyle_sdk::export_plugin!(DetectPlugin);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_kind_names_every_template_of_it_the_paper_car_first() {
+        let (ts, _) = load_templates("car").unwrap();
+        let ids: Vec<&str> = ts.iter().map(|t| t.id.as_str()).collect();
+        assert_eq!(ids[0], CAR_SIDE, "{ids:?}");
+        assert!(ids.contains(&"org.restyle.car-pickup"), "{ids:?}");
+        assert!(ts.iter().all(|t| t.kind == "car"));
+        // Ids and lists; a template named twice is tried once.
+        let (one, _) = load_templates("org.restyle.car-pickup").unwrap();
+        assert_eq!(one.len(), 1);
+        let (two, _) = load_templates("org.restyle.car-pickup, car").unwrap();
+        assert_eq!(two[0].id, "org.restyle.car-pickup");
+        assert_eq!(two.len(), ids.len());
+    }
+
+    #[test]
+    fn an_unknown_template_or_kind_is_an_error_naming_it() {
+        for spec in ["kettle", "org.example.kettle", "missing.json", " , "] {
+            let e = load_templates(spec).unwrap_err();
+            let name = spec.trim().trim_matches(',').trim();
+            assert!(name.is_empty() || e.contains(name), "{spec}: {e}");
+        }
+    }
+}

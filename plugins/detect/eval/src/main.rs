@@ -4,7 +4,7 @@
 //! radius errors, key-point errors, line distances and time.
 //!
 //! ```text
-//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template ID] [--verbose]
+//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template IDS|KIND] [--verbose]
 //! ```
 //! Images are looked for in `DIR/images/` and `DIR/`. Errors are relative:
 //! wheels as % of the image width (radius as % of the true radius), key
@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use restyle_detect::fit::dist;
-use restyle_detect::{Options, detect, load_template};
+use restyle_detect::{Options, detect_any, load_templates};
 use restyle_sdk::{BezierChain, Host};
 use serde_json::Value;
 
@@ -88,8 +88,13 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let template = match load_template(&template_id) {
-        Ok(t) => t,
+    let templates = match load_templates(&template_id) {
+        Ok((t, notes)) => {
+            for n in notes {
+                eprintln!("detect-eval: {n}");
+            }
+            t
+        }
         Err(e) => {
             eprintln!("detect-eval: {e}");
             std::process::exit(2);
@@ -101,9 +106,9 @@ fn main() {
             .find(|p| p.is_file())
     };
     println!(
-        "| image | eval | confidence | wheel centre err % W | wheel radius err % | key points median err % L | roof % L | belt % L | rocker % L | ms |"
+        "| image | eval | template | confidence | wheel centre err % W | wheel radius err % | key points median err % L | roof % L | belt % L | rocker % L | ms |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let (mut all_c, mut all_r, mut all_k, mut times) = (vec![], vec![], vec![], vec![]);
     let mut lines: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
     let mut negatives = Vec::new();
@@ -130,7 +135,8 @@ fn main() {
             opts.debug = Some(d.join(Path::new(name).file_stem().unwrap_or_default()));
         }
         let t = Instant::now();
-        let found = detect(&img, &template, &opts, &Host::detached());
+        let found = detect_any(&img, &templates, &opts, &Host::detached());
+        let used = found.template.rsplit('.').next().unwrap_or("").to_owned();
         let ms = t.elapsed().as_secs_f64() * 1e3;
         times.push(ms);
         stages.push(format!(
@@ -146,7 +152,7 @@ fn main() {
         if eval == "negative" {
             negatives.push((name.clone(), found.confidence, found.curves.len()));
             println!(
-                "| {name} | negative | {:.2} | – | – | – | – | – | – | {ms:.0} |",
+                "| {name} | negative | {used} | {:.2} | – | – | – | – | – | – | {ms:.0} |",
                 found.confidence
             );
             continue;
@@ -184,6 +190,15 @@ fn main() {
         }
         if verbose {
             eprintln!(
+                "{name}: templates by confidence: {}",
+                found
+                    .ranking
+                    .iter()
+                    .map(|(id, c)| format!("{id} {c:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            eprintln!(
                 "{name}: key point errors (% of length): {}",
                 detail.join(", ")
             );
@@ -220,7 +235,7 @@ fn main() {
                 .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
         };
         println!(
-            "| {name} | {eval} | {:.2} | {} | {} | {} | {} | {ms:.0} |",
+            "| {name} | {eval} | {used} | {:.2} | {} | {} | {} | {} | {ms:.0} |",
             found.confidence,
             fmt(max(&ce)),
             fmt(max(&re)),
