@@ -263,7 +263,6 @@ fn detect_working(
             debug: None,
             ..opts.clone()
         };
-        let anchors: Vec<Option<AnchorFound>> = anchors.into_iter().collect();
         let found: Vec<Detection> = templates
             .par_iter()
             .zip(anchors.into_par_iter())

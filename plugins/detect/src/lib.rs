@@ -50,7 +50,7 @@ pub const DEFAULT_TEMPLATE: &str = "car";
 /// The id tried first among several, and the one of [`BUILTIN_CAR`].
 pub const CAR_SIDE: &str = "org.restyle.car-side";
 
-/// The car templates, compiled in so `detect` works even where no
+/// The car side-view template, compiled in so `detect` works even where no
 /// template folder is installed (a file of the same id on the path wins).
 pub const BUILTIN_CAR: &str = include_str!("../../../templates/car-side.json");
 /// The pickup template, compiled in like [`BUILTIN_CAR`].
