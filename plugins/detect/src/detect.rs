@@ -508,15 +508,55 @@ fn finish(
         AnchorFound::Box(_) => 1.0,
     };
     out.confidence = (anchor_score * coverage).sqrt();
-    // Key points: where the found curves start and end; others where the
+    // Key points: where the found curves start and end; the wheel centres
+    // where the wheels are; a point at a curve's extreme along the length
+    // (a bumper tip) at the found curve's extreme; others where the
     // registered template puts them, snapped onto a found curve nearby.
+    let found_curve = |ci: usize| {
+        best.traced
+            .iter()
+            .find(|(c, t)| *c == ci && t.coverage >= MIN_CURVE_COVERAGE && !t.points.is_empty())
+            .map(|(_, t)| t)
+    };
+    let wheel_centres: Vec<(&str, [f64; 2])> = match (&anchor, &template.anchor) {
+        (AnchorFound::Wheels(p), Anchor::Wheels { front, rear, .. }) => {
+            let (f, r) = if best.front_is == "left" {
+                (p.left, p.right)
+            } else {
+                (p.right, p.left)
+            };
+            vec![
+                (front.as_str(), [f.cx, f.cy]),
+                (rear.as_str(), [r.cx, r.cy]),
+            ]
+        }
+        _ => Vec::new(),
+    };
     for (name, p) in &template.keypoints {
-        let kp = match ends.get(name.as_str()) {
-            Some(v) => [
+        let extreme = template.curves.iter().enumerate().find_map(|(ci, c)| {
+            let d = extreme_direction(c, *p)?;
+            let t = found_curve(ci)?;
+            let (u, v) = (best.frame.u, best.frame.v);
+            let di = [d[0] * u[0] + d[1] * v[0], d[0] * u[1] + d[1] * v[1]];
+            t.points
+                .iter()
+                .max_by(|a, b| {
+                    (a[0] * di[0] + a[1] * di[1]).total_cmp(&(b[0] * di[0] + b[1] * di[1]))
+                })
+                .copied()
+        });
+        let centre = wheel_centres
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| *c);
+        let kp = match (ends.get(name.as_str()), centre, extreme) {
+            (_, Some(c), _) => to_input(c),
+            (Some(v), _, _) => [
                 v.iter().map(|p| p[0]).sum::<f64>() / v.len() as f64,
                 v.iter().map(|p| p[1]).sum::<f64>() / v.len() as f64,
             ],
-            None => {
+            (None, None, Some(e)) => to_input(e),
+            (None, None, None) => {
                 let reg = best.deformation.apply(best.frame.apply(*p));
                 let snap = best
                     .traced
@@ -560,6 +600,40 @@ fn finish(
     clock.lap("fit");
     out.timings = clock.timings;
     out
+}
+
+/// The frame's length axis (±u) when key point `p` is the extreme of
+/// template curve `c` along it, at a bulge rather than an end: a bumper tip
+/// is the frontmost point of the front profile. Snapping to the nearest
+/// found point corrects a registered key point across its curve but not
+/// along it; at such a tip the error is along. (Extremes across the length
+/// — a roof top, an arch top — were tried too and measured worse than
+/// snapping: flat roofs and wiggly traced arches move their extreme.)
+fn extreme_direction(c: &restyle_sdk::template::TemplateCurve, p: [f64; 2]) -> Option<[f64; 2]> {
+    let pts: Vec<[f64; 2]> = c
+        .chain()
+        .sample_by_arc_step(0.002)
+        .iter()
+        .map(|s| [s.point.x, s.point.y])
+        .collect();
+    let (first, last) = (*pts.first()?, *pts.last()?);
+    if pts
+        .iter()
+        .map(|&q| dist(q, p))
+        .fold(f64::INFINITY, f64::min)
+        > 0.01
+    {
+        return None;
+    }
+    [[1.0, 0.0], [-1.0, 0.0]].into_iter().find(|d: &[f64; 2]| {
+        let along = |q: [f64; 2]| q[0] * d[0] + q[1] * d[1];
+        let top = pts
+            .iter()
+            .map(|&q| along(q))
+            .fold(f64::NEG_INFINITY, f64::max);
+        // At the extreme, and the extreme a bulge, not an end.
+        along(p) >= top - 0.005 && along(first) < top - 0.01 && along(last) < top - 0.01
+    })
 }
 
 enum AnchorFound {
@@ -987,6 +1061,23 @@ mod tests {
             assert_eq!(d.ranking.len(), 2);
             assert!(d.ranking[0].1 >= d.ranking[1].1);
             assert_eq!(d.front_is, Some("left"));
+        }
+    }
+
+    #[test]
+    fn bumper_tips_are_the_profiles_extremes_along_the_length() {
+        let t = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let dir = |k: &str| {
+            let p = t.keypoint(k).unwrap();
+            t.curves
+                .iter()
+                .find_map(|c| extreme_direction(c, [p.x, p.y]))
+        };
+        assert_eq!(dir("front_tip"), Some([-1.0, 0.0]));
+        assert_eq!(dir("rear_tip"), Some([1.0, 0.0]));
+        // Curve ends, and extremes across the length, are placed otherwise.
+        for k in ["hood_front", "roof_top", "arch_top_front", "belt_front"] {
+            assert_eq!(dir(k), None, "{k}");
         }
     }
 
