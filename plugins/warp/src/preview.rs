@@ -6,7 +6,7 @@
 //! (sampled once by arc length), and only their values — the target points
 //! at the same normalised arc length — change. The matrix depends only on
 //! the positions, so it is factored once in [`ForwardMap::new`] and each
-//! [`ForwardMap::update`] is a back-substitution. Rasterising the
+//! [`ForwardMap::update`] is a back-substitution, in single precision. Rasterising the
 //! forward-mapped mesh as textured triangles inverts it for display; the
 //! final render uses the exact inverse map of [`crate::warp`].
 
@@ -78,7 +78,12 @@ impl ForwardMap {
             &crowded(positions.iter().map(|p| p.x), 1.0),
             &crowded(positions.iter().map(|p| p.y), 1.0),
         );
-        let system = System::factor(grid, &positions, smoothness)?;
+        let mut system = System::factor(grid, &positions, smoothness)?;
+        // The drag loop re-solves in single precision (0.03–0.3 px from the
+        // double-precision map on the benchmark scenes, at half the memory
+        // traffic): this map is for display; the final render solves the
+        // inverse map in double precision.
+        system.keep_single();
         Ok(Self { system, tracks })
     }
 
@@ -107,7 +112,7 @@ impl ForwardMap {
                 }
             }
         }
-        Ok(self.system.solve(&values))
+        Ok(self.system.solve_single(&values))
     }
 }
 

@@ -49,7 +49,11 @@ pub struct System {
     rows: Vec<ConstraintRow>,
     /// Right-hand side from the fixed border alone.
     base_rhs: Mat<f64>,
+    /// The same for the displacement from the identity: `base_rhs − K·id`.
+    base_rhs_displacement: Mat<f64>,
     lambda: f64,
+    /// Single-precision copy of `factor` (see [`System::keep_single`]).
+    single: Option<Vec<f32>>,
 }
 
 /// A constraint's bilinear read of the nodes: the unknowns it touches
@@ -403,6 +407,34 @@ impl System {
             )
             .map_err(|e| format!("the warp system is not positive definite: {e:?}"))?;
         let t_numeric = std::time::Instant::now();
+        // K·id, for solving for the displacement from the identity.
+        let mut base_rhs_displacement = base_rhs.clone();
+        {
+            let mut id = Mat::<f64>::zeros(n, 2);
+            for (node, u) in unknown.iter().enumerate() {
+                if let Some(u) = u {
+                    let p = node_pos(&grid, node);
+                    id[(*u as usize, 0)] = p[0];
+                    id[(*u as usize, 1)] = p[1];
+                }
+            }
+            let (cp, ri, val) = (
+                mat.symbolic().col_ptr(),
+                mat.symbolic().row_idx(),
+                mat.val(),
+            );
+            for c in 0..n {
+                for k in cp[c]..cp[c + 1] {
+                    let (r, v) = (ri[k], val[k]);
+                    for d in 0..2 {
+                        base_rhs_displacement[(r, d)] -= v * id[(c, d)];
+                        if r != c {
+                            base_rhs_displacement[(c, d)] -= v * id[(r, d)];
+                        }
+                    }
+                }
+            }
+        }
         if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
             eprintln!(
                 "warp: {n} unknowns, {} entries, factor {} values; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
@@ -420,7 +452,9 @@ impl System {
             factor,
             rows,
             base_rhs,
+            base_rhs_displacement,
             lambda,
+            single: None,
         })
     }
 
@@ -429,12 +463,14 @@ impl System {
         &self.grid
     }
 
-    /// Node values for these constraint values (one per position given to
-    /// [`System::factor`]): back-substitution only.
-    pub fn solve(&self, values: &[Point]) -> NodeMap {
+    /// Keep a single-precision copy of the factor for [`System::solve_single`].
+    pub fn keep_single(&mut self) {
+        self.single = Some(self.factor.iter().map(|&v| v as f32).collect());
+    }
+
+    /// `rhs` plus the constraint terms for these values.
+    fn with_constraints(&self, mut rhs: Mat<f64>, values: &[Point]) -> Mat<f64> {
         assert_eq!(values.len(), self.rows.len(), "one value per constraint");
-        let t0 = std::time::Instant::now();
-        let mut rhs = self.base_rhs.clone();
         for (row, v) in self.rows.iter().zip(values) {
             let r = [v.x - row.known[0], v.y - row.known[1]];
             for &(u, w) in &row.unknowns[..row.used] {
@@ -442,6 +478,14 @@ impl System {
                 rhs[(u as usize, 1)] += self.lambda * w * r[1];
             }
         }
+        rhs
+    }
+
+    /// Node values for these constraint values (one per position given to
+    /// [`System::factor`]): back-substitution only.
+    pub fn solve(&self, values: &[Point]) -> NodeMap {
+        let t0 = std::time::Instant::now();
+        let mut rhs = self.with_constraints(self.base_rhs.clone(), values);
         // x and y are independent right-hand sides: one per core.
         let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.factor);
         let solve_col = |col: faer::MatMut<'_, f64>| {
@@ -462,6 +506,40 @@ impl System {
         for (node, u) in self.unknown.iter().enumerate() {
             if let Some(u) = u {
                 map.values[node] = Point::new(rhs[(*u as usize, 0)], rhs[(*u as usize, 1)]);
+            }
+        }
+        map
+    }
+
+    /// [`System::solve`] with the single-precision factor kept by
+    /// [`System::keep_single`] (or in double precision without one): half
+    /// the memory traffic of the back-substitution, for re-solves where
+    /// speed matters more than the last digits — the preview's drag loop.
+    /// It solves for the displacement from the identity, so the rounding
+    /// scales with how far things move rather than with where they are
+    /// (positions in single precision were off by 1.2 px). Measured from
+    /// the double-precision map (`warp-bench resolve`): 0.03 px on the
+    /// benchmark's moderate edit, 0.09 px on the ×3 edit, 0.3 px at 24 MP
+    /// where everything moves 4× as far — fine for display, not for the
+    /// final render, which uses [`System::solve`].
+    pub fn solve_single(&self, values: &[Point]) -> NodeMap {
+        let Some(single) = &self.single else {
+            return self.solve(values);
+        };
+        let rhs = self.with_constraints(self.base_rhs_displacement.clone(), values);
+        let mut d = Mat::<f32>::from_fn(rhs.nrows(), 2, |i, j| rhs[(i, j)] as f32);
+        let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, single);
+        let solve_col = |col: faer::MatMut<'_, f32>| {
+            let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f32>(1, Par::Seq));
+            llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut mem));
+        };
+        let (cx, cy) = d.as_mut().split_at_col_mut(1);
+        rayon::join(|| solve_col(cx), || solve_col(cy));
+        let mut map = NodeMap::identity(self.grid.clone());
+        for (node, u) in self.unknown.iter().enumerate() {
+            if let Some(u) = u {
+                let (dx, dy) = (d[(*u as usize, 0)] as f64, d[(*u as usize, 1)] as f64);
+                map.values[node] = map.values[node] + Point::new(dx, dy);
             }
         }
         map
@@ -509,6 +587,31 @@ mod tests {
             assert_eq!(m.values[0], Point::new(0.0, 0.0));
             assert_eq!(m.values[m.grid.nx() - 1], Point::new(64.0, 0.0));
         }
+    }
+
+    #[test]
+    fn single_precision_resolve_stays_close_to_double() {
+        let pos: Vec<Point> = (0..40)
+            .map(|k| Point::new(6.5 + k as f64 * 1.3, 20.2 + 0.2 * k as f64))
+            .collect();
+        let vals: Vec<Point> = pos.iter().map(|p| *p + Point::new(2.0, -7.0)).collect();
+        let mut sys = System::factor(grid(), &pos, Smoothness::Harmonic).unwrap();
+        let exact = sys.solve(&vals);
+        assert_eq!(
+            sys.solve_single(&vals).values,
+            exact.values,
+            "no copy: double"
+        );
+        sys.keep_single();
+        let fast = sys.solve_single(&vals);
+        let worst = fast
+            .values
+            .iter()
+            .zip(&exact.values)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        assert!(worst < 0.01, "{worst}");
+        assert!(worst > 0.0, "really single precision");
     }
 
     #[test]

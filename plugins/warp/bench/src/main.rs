@@ -230,21 +230,31 @@ fn resolve(scene_name: &str) -> Value {
     let (w, h) = (s.width as f64, s.height as f64);
     let step = opts.step_for(w, h).expect("default step");
     let grid = restyle_warp::mesh::Grid::centred(w, h, step, &[], &[]);
-    let (mut cold, mut warm) = (vec![], vec![]);
+    // The preview's path: factor, keep the single-precision copy, solve in
+    // single precision; the double-precision re-solve for comparison.
+    let (mut cold, mut warm, mut warm64, mut err) = (vec![], vec![], vec![], 0.0f64);
     for k in 0..5 {
         let values: Vec<Point> = pairs
             .iter()
             .map(|p| p.source.lerp(p.target, 0.2 * (k + 1) as f64))
             .collect();
         let t = Instant::now();
-        let sys = System::factor(grid.clone(), &positions, Smoothness::Harmonic).expect("factor");
-        let _ = sys.solve(&values);
+        let mut sys =
+            System::factor(grid.clone(), &positions, Smoothness::Harmonic).expect("factor");
+        sys.keep_single();
+        let _ = sys.solve_single(&values);
         cold.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
-        let _ = sys.solve(&values);
+        let single = sys.solve_single(&values);
         warm.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        let double = sys.solve(&values);
+        warm64.push(t.elapsed().as_secs_f64() * 1e3);
+        for (a, b) in single.values.iter().zip(&double.values) {
+            err = err.max(a.distance(*b));
+        }
     }
-    json!({"cold_ms": median(cold), "warm_ms": median(warm)})
+    json!({"cold_ms": median(cold), "warm_ms": median(warm), "warm_double_ms": median(warm64), "single_err_px": err})
 }
 
 /// Resampling alone (map solved once, then `warp_image` timed): the figure
@@ -482,11 +492,17 @@ fn main() {
             }
         }
         let r = spawn(&["resolve", s.name]);
-        if let (Some(c), Some(w)) = (r["cold_ms"].as_f64(), r["warm_ms"].as_f64()) {
+        if let (Some(c), Some(w), Some(w64), Some(e)) = (
+            r["cold_ms"].as_f64(),
+            r["warm_ms"].as_f64(),
+            r["warm_double_ms"].as_f64(),
+            r["single_err_px"].as_f64(),
+        ) {
             println!(
-                "{}: forward-map cold solve {c:.1} ms, target-only re-solve {w:.1} ms ({:.1}× faster)\n",
+                "{}: forward-map cold solve {c:.1} ms, target-only re-solve {w:.1} ms ({:.1}× faster; single precision, {e:.3} px max from double, whose re-solve takes {w64:.1} ms: {:.1}×)\n",
                 s.name,
-                c / w
+                c / w,
+                c / w64
             );
         }
     }
