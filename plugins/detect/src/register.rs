@@ -204,22 +204,28 @@ pub fn cpd(
         let mut p1 = vec![0.0; m];
         let mut px = vec![[0.0; 2]; m];
         let mut pt1 = vec![0.0; n];
-        let mut col = vec![0.0; m];
+        // Only the pairs whose Gaussian is not flushed to zero are kept:
+        // once σ has shrunk, a handful per image point. Skipping the zero
+        // terms leaves every sum exactly as it was.
+        let mut hits: Vec<(usize, f64)> = Vec::with_capacity(m);
         for (k, xn) in x.iter().enumerate() {
             let mut den = c;
+            hits.clear();
             for (j, yj) in y.iter().enumerate() {
-                col[j] = gauss(ks * ((xn[0] - yj[0]).powi(2) + (xn[1] - yj[1]).powi(2)));
-                if let Some(t) = &tangents
-                    && col[j] > 0.0
-                {
+                let mut g = gauss(ks * ((xn[0] - yj[0]).powi(2) + (xn[1] - yj[1]).powi(2)));
+                if g == 0.0 {
+                    continue;
+                }
+                if let Some(t) = &tangents {
                     let (a, b) = (t.template[j], t.image[k]);
                     let c = (a[0] * b[0] + a[1] * b[1]).abs();
-                    col[j] *= (c * c) * (c * c);
+                    g *= (c * c) * (c * c);
                 }
-                den += col[j];
+                den += g;
+                hits.push((j, g));
             }
-            for j in 0..m {
-                let q = col[j] / den;
+            for &(j, g) in &hits {
+                let q = g / den;
                 p1[j] += q;
                 px[j][0] += q * xn[0];
                 px[j][1] += q * xn[1];
