@@ -92,6 +92,17 @@ pub struct Detection {
     pub template: String,
     /// Every template tried with its confidence, best first.
     pub ranking: Vec<(String, f64)>,
+    /// The host asked to stop: the rest is incomplete.
+    pub cancelled: bool,
+}
+
+impl Detection {
+    fn cancelled() -> Self {
+        Self {
+            cancelled: true,
+            ..Self::default()
+        }
+    }
 }
 
 /// Maps the template frame into working pixels.
@@ -198,6 +209,10 @@ fn detect_working(
     let edges = edges::detect(&work.rgb, &opts.edges);
     dbg.edges(&edges);
     clock.lap("edges");
+    // The user may stop between stages (each well under a second).
+    if host.is_cancelled() {
+        return Detection::cancelled();
+    }
     let chains = chains::link(&edges, 8);
     dbg.chains(&work.rgb, &chains);
     clock.lap("chains");
@@ -229,6 +244,9 @@ fn detect_working(
     let anchors: Vec<Option<AnchorFound>> =
         templates.iter().map(|t| anchor_of(&shared, t)).collect();
     clock.lap("wheels");
+    if host.is_cancelled() {
+        return Detection::cancelled();
+    }
     if anchors.iter().all(Option::is_none)
         && templates.iter().all(wheeled)
         && opts.edges.log_epsilon.is_none()
@@ -276,6 +294,9 @@ fn detect_working(
         // Best first; ties keep the order the templates were given in.
         ranking.sort_by(|a, b| b.1.total_cmp(&a.1));
         let win = ranking[0].0;
+        if host.is_cancelled() {
+            return Detection::cancelled();
+        }
         let mut d = if opts.debug.is_some() {
             finish(
                 &shared,

@@ -173,6 +173,9 @@ pub fn detect_document(
         opts.debug = Some(d.into());
     }
     let found = detect_any(&doc.image, &templates, &opts, host);
+    if found.cancelled {
+        return Err(restyle_sdk::plugin::Cancelled.into());
+    }
     for w in &found.warnings {
         host.warn(w);
     }
@@ -264,6 +267,26 @@ mod tests {
         let (two, _) = load_templates("org.restyle.car-pickup, car").unwrap();
         assert_eq!(two[0].id, "org.restyle.car-pickup");
         assert_eq!(two.len(), ids.len());
+    }
+
+    /// A host whose user has pressed Stop.
+    struct Stopped;
+    impl restyle_sdk::ffi::HostApi for Stopped {
+        fn progress(&self, _: f32, _: abi_stable::std_types::RStr<'_>) {}
+        fn cancelled(&self) -> bool {
+            true
+        }
+        fn log(&self, _: u8, _: abi_stable::std_types::RStr<'_>) {}
+    }
+
+    #[test]
+    fn a_cancelled_detection_stops_with_an_error() {
+        let img = restyle_sdk::Image::blank(300, 200, restyle_sdk::ColorLayout::Rgb, 8);
+        let stopped = Stopped;
+        let host = Host::from_ffi(restyle_sdk::ffi::host_ref(&stopped));
+        let params = descriptor().resolve([]).unwrap();
+        let e = detect_document(Document::new(img), &params, &host).unwrap_err();
+        assert!(e.to_string().contains("cancel"), "{e}");
     }
 
     #[test]
