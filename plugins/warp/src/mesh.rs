@@ -20,7 +20,15 @@ pub const REFINE_COUNT: usize = 10;
 fn lines(size: f64, step: f64, extra: &[f64], min_gap: f64, centred: bool) -> Vec<f64> {
     let offset = if centred { 0.5 } else { 0.0 };
     let n = ((size - offset) / step).ceil().max(1.0) as usize;
-    let mut v: Vec<f64> = (0..n).map(|i| offset + i as f64 * step).collect();
+    // Centred lines sit on pixel centres whatever the step (the automatic
+    // step is fractional for most sizes): each is the centre nearest to
+    // its place on the regular spacing.
+    let mut v: Vec<f64> = (0..n)
+        .map(|i| {
+            let at = i as f64 * step;
+            offset + if centred { at.round() } else { at }
+        })
+        .collect();
     v.push(0.0);
     v.push(size);
     for &e in extra {
@@ -175,6 +183,9 @@ mod tests {
         assert_eq!(g.xs, vec![0.0, 0.5, 4.5, 8.5, 9.5, 10.0]);
         // 6.2 snaps to 6.5; 9.5 is one pixel from 8.5, so it gives way.
         assert_eq!(g.ys, vec![0.0, 0.5, 4.5, 6.5, 8.5, 11.5, 12.0]);
+        // A fractional step (the automatic one at 1600 px is 4.27) too.
+        let g = Grid::centred(20.0, 8.0, 4.27, &[], &[]);
+        assert_eq!(g.xs, vec![0.0, 0.5, 4.5, 9.5, 13.5, 17.5, 19.5, 20.0]);
     }
 
     #[test]
