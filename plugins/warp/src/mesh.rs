@@ -96,7 +96,7 @@ impl Grid {
         }
     }
 
-    /// Every line through pixel centres (0.5 + k·r, extra lines snapped to
+    /// Every line through pixel centres (0.5 + round(k·r), extra lines snapped to
     /// the nearest centre), plus the image edges. Each square between four
     /// neighbouring pixel centres then lies inside one mesh cell, where the
     /// map is bilinear — so reading the warped image bilinearly between pixel
