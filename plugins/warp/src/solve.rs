@@ -7,7 +7,9 @@
 //! the four nodes around p. The constraints enter as a heavily weighted
 //! least-squares term next to the smoothness energy, so the system stays
 //! symmetric positive definite: one Cholesky factorisation, reused for any
-//! new constraint *values* (the preview's drag loop) by back-substitution.
+//! new constraint *values* (the preview's drag loop) by back-substitution —
+//! for the preview on a single-precision copy of the factor
+//! ([`System::solve_single`]).
 //!
 //! The border nodes are fixed to the identity (the image border stays put).
 
@@ -240,6 +242,43 @@ fn nested_dissection(grid: &Grid, unknown: &[Option<u32>], sep: usize) -> Vec<us
     nd.out
 }
 
+/// `rhs − K·id`: the right-hand side for the displacement from the
+/// identity, `K` given by its lower triangle.
+fn minus_k_identity(
+    lower: &SparseColMat<usize, f64>,
+    grid: &Grid,
+    unknown: &[Option<u32>],
+    rhs: &Mat<f64>,
+) -> Mat<f64> {
+    let n = rhs.nrows();
+    let mut id = Mat::<f64>::zeros(n, 2);
+    for (node, u) in unknown.iter().enumerate() {
+        if let Some(u) = u {
+            let p = node_pos(grid, node);
+            id[(*u as usize, 0)] = p[0];
+            id[(*u as usize, 1)] = p[1];
+        }
+    }
+    let mut out = rhs.clone();
+    let (cp, ri, val) = (
+        lower.symbolic().col_ptr(),
+        lower.symbolic().row_idx(),
+        lower.val(),
+    );
+    for c in 0..n {
+        for k in cp[c]..cp[c + 1] {
+            let (r, v) = (ri[k], val[k]);
+            for d in 0..2 {
+                out[(r, d)] -= v * id[(c, d)];
+                if r != c {
+                    out[(c, d)] -= v * id[(r, d)];
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Edges of the finite-volume Laplacian: (node a, node b, weight).
 fn laplacian_edges(grid: &Grid) -> Vec<(usize, usize, f64)> {
     let mut e = Vec::with_capacity(2 * grid.len());
@@ -407,34 +446,7 @@ impl System {
             )
             .map_err(|e| format!("the warp system is not positive definite: {e:?}"))?;
         let t_numeric = std::time::Instant::now();
-        // K·id, for solving for the displacement from the identity.
-        let mut base_rhs_displacement = base_rhs.clone();
-        {
-            let mut id = Mat::<f64>::zeros(n, 2);
-            for (node, u) in unknown.iter().enumerate() {
-                if let Some(u) = u {
-                    let p = node_pos(&grid, node);
-                    id[(*u as usize, 0)] = p[0];
-                    id[(*u as usize, 1)] = p[1];
-                }
-            }
-            let (cp, ri, val) = (
-                mat.symbolic().col_ptr(),
-                mat.symbolic().row_idx(),
-                mat.val(),
-            );
-            for c in 0..n {
-                for k in cp[c]..cp[c + 1] {
-                    let (r, v) = (ri[k], val[k]);
-                    for d in 0..2 {
-                        base_rhs_displacement[(r, d)] -= v * id[(c, d)];
-                        if r != c {
-                            base_rhs_displacement[(c, d)] -= v * id[(r, d)];
-                        }
-                    }
-                }
-            }
-        }
+        let base_rhs_displacement = minus_k_identity(&mat, &grid, &unknown, &base_rhs);
         if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
             eprintln!(
                 "warp: {n} unknowns, {} entries, factor {} values; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
