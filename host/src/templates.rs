@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 
-use crate::search_path::{Kind, files_with_suffix, search_path};
+use crate::search_path::{Kind, search_path};
 
 /// A template file found on the search path.
 #[derive(Clone, Debug, Serialize)]
@@ -47,33 +47,26 @@ pub fn list_in(dirs: Vec<PathBuf>) -> TemplateList {
         search_path: dirs.clone(),
         ..Default::default()
     };
-    for dir in &dirs {
-        for path in files_with_suffix(dir, ".json") {
-            let t = match restyle_sdk::Template::from_path(&path) {
-                Ok(t) => t,
-                Err(e) => {
-                    // The sdk's message already names the file and field.
-                    out.warnings.push(format!("skipped {e}"));
-                    continue;
-                }
-            };
-            if let Some(first) = out.templates.iter().find(|e| e.id == t.id) {
-                out.warnings.push(format!(
-                    "{}: template \"{}\" is hidden by {}",
-                    path.display(),
-                    t.id,
-                    first.path.display()
-                ));
-                continue;
-            }
-            out.templates.push(TemplateEntry {
-                id: t.id,
-                version: t.version,
-                kind: t.kind,
-                label: t.label,
-                path,
-            });
+    // The sdk's messages already name the file and field.
+    let (all, skipped) = restyle_sdk::paths::read_templates(&dirs);
+    out.warnings.extend(skipped);
+    for (t, path) in all {
+        if let Some(first) = out.templates.iter().find(|e| e.id == t.id) {
+            out.warnings.push(format!(
+                "{}: template \"{}\" is hidden by {}",
+                path.display(),
+                t.id,
+                first.path.display()
+            ));
+            continue;
         }
+        out.templates.push(TemplateEntry {
+            id: t.id,
+            version: t.version,
+            kind: t.kind,
+            label: t.label,
+            path,
+        });
     }
     out
 }

@@ -54,19 +54,30 @@ pub fn files_with_suffix(dir: &Path, suffix: &str) -> Vec<PathBuf> {
     files
 }
 
+/// Every readable template file in `dirs`, in search order (an id may
+/// come twice: the first wins), and one message per file that is not a
+/// template, naming the file and the field.
+pub fn read_templates(dirs: &[PathBuf]) -> (Vec<(Template, PathBuf)>, Vec<String>) {
+    let (mut found, mut skipped): (Vec<(Template, PathBuf)>, Vec<String>) = Default::default();
+    for dir in dirs {
+        for path in files_with_suffix(dir, ".json") {
+            match Template::from_path(&path) {
+                Ok(t) => found.push((t, path)),
+                Err(e) => skipped.push(format!("skipped {e}")),
+            }
+        }
+    }
+    (found, skipped)
+}
+
 /// Every readable template of product `kind` on the template path (the
 /// first file of an id wins), and one message per file skipped as broken.
 pub fn templates_of_kind(kind: &str) -> (Vec<(Template, PathBuf)>, Vec<String>) {
-    let (mut found, mut skipped): (Vec<(Template, PathBuf)>, Vec<String>) = Default::default();
-    for dir in search_path(TEMPLATE_PATH_VAR, "templates") {
-        for path in files_with_suffix(&dir, ".json") {
-            match Template::from_path(&path) {
-                Ok(t) if t.kind == kind && !found.iter().any(|(f, _)| f.id == t.id) => {
-                    found.push((t, path));
-                }
-                Ok(_) => {}
-                Err(e) => skipped.push(format!("skipped {e}")),
-            }
+    let (all, skipped) = read_templates(&search_path(TEMPLATE_PATH_VAR, "templates"));
+    let mut found: Vec<(Template, PathBuf)> = Vec::new();
+    for (t, path) in all {
+        if t.kind == kind && !found.iter().any(|(f, _)| f.id == t.id) {
+            found.push((t, path));
         }
     }
     (found, skipped)

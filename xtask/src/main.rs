@@ -134,18 +134,23 @@ fn demo() -> Result<(), String> {
     let curves = samples.join("skoda-hatchback-side.curves.json");
     let demo = target_dir().join("demo");
     let restyle = || Command::new(out.join("restyle"));
+    // `restyle apply overlay IN --curves CURVES [extra] -o OUT`.
+    let overlay = |input: &Path, curves: &Path, extra: &[&str], output: &Path| {
+        let mut c = restyle();
+        c.args(["apply", "overlay"])
+            .arg(input)
+            .arg("--curves")
+            .arg(curves)
+            .args(extra)
+            .arg("-o")
+            .arg(output);
+        run(&mut c)
+    };
     let before = demo.join("before-overlay.png");
     let warped = demo.join("warped.png");
     let warped_curves = demo.join("warped.curves.json");
     let after = demo.join("after-overlay.png");
-    run(restyle()
-        .arg("apply")
-        .arg("overlay")
-        .arg(&image)
-        .arg("--curves")
-        .arg(&curves)
-        .arg("-o")
-        .arg(&before))?;
+    overlay(&image, &curves, &[], &before)?;
     run(restyle()
         .arg("-v")
         .arg("apply")
@@ -157,14 +162,7 @@ fn demo() -> Result<(), String> {
         .arg(&warped_curves)
         .arg("-o")
         .arg(&warped))?;
-    run(restyle()
-        .arg("apply")
-        .arg("overlay")
-        .arg(&warped)
-        .arg("--curves")
-        .arg(&warped_curves)
-        .arg("-o")
-        .arg(&after))?;
+    overlay(&warped, &warped_curves, &[], &after)?;
     // Detection on the same photo: the curves it finds, drawn.
     let detected = demo.join("detected.png");
     let detected_curves = demo.join("detected.curves.json");
@@ -177,15 +175,12 @@ fn demo() -> Result<(), String> {
         .arg(&detected_curves)
         .arg("-o")
         .arg(&detected))?;
-    run(restyle()
-        .arg("apply")
-        .arg("overlay")
-        .arg(&detected)
-        .arg("--curves")
-        .arg(&detected_curves)
-        .arg("show=source")
-        .arg("-o")
-        .arg(&detected_overlay))?;
+    overlay(
+        &detected,
+        &detected_curves,
+        &["show=source"],
+        &detected_overlay,
+    )?;
     println!("before, with its curves:  {}", before.display());
     println!("warped (roof lowered):    {}", warped.display());
     println!("after, with its curves:   {}", after.display());

@@ -97,7 +97,7 @@ pub struct Detection {
 }
 
 impl Detection {
-    fn cancelled() -> Self {
+    fn stopped() -> Self {
         Self {
             cancelled: true,
             ..Self::default()
@@ -211,7 +211,7 @@ fn detect_working(
     clock.lap("edges");
     // The user may stop between stages (each well under a second).
     if host.is_cancelled() {
-        return Detection::cancelled();
+        return Detection::stopped();
     }
     let chains = chains::link(&edges, 8);
     dbg.chains(&work.rgb, &chains);
@@ -245,7 +245,7 @@ fn detect_working(
         templates.iter().map(|t| anchor_of(&shared, t)).collect();
     clock.lap("wheels");
     if host.is_cancelled() {
-        return Detection::cancelled();
+        return Detection::stopped();
     }
     if anchors.iter().all(Option::is_none)
         && templates.iter().all(wheeled)
@@ -295,7 +295,7 @@ fn detect_working(
         ranking.sort_by(|a, b| b.1.total_cmp(&a.1));
         let win = ranking[0].0;
         if host.is_cancelled() {
-            return Detection::cancelled();
+            return Detection::stopped();
         }
         let mut d = if opts.debug.is_some() {
             finish(

@@ -529,7 +529,8 @@ impl System {
     /// speed matters more than the last digits — the preview's drag loop.
     /// It solves for the displacement from the identity, so the rounding
     /// scales with how far things move rather than with where they are
-    /// (positions in single precision were off by 1.2 px). Measured from
+    /// (a throwaway trial solving the positions themselves in single
+    /// precision was 1.2 px off on the benchmark scene). Measured from
     /// the double-precision map (`warp-bench resolve`): 0.03 px on the
     /// benchmark's moderate edit, 0.09 px on the ×3 edit, 0.3 px at 24 MP
     /// where everything moves 4× as far — fine for display, not for the

@@ -57,6 +57,11 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     Some(v[v.len() / 2])
 }
 
+/// `items` formatted one by one, comma-separated.
+fn joined<T>(items: &[T], f: impl Fn(&T) -> String) -> String {
+    items.iter().map(f).collect::<Vec<_>>().join(", ")
+}
+
 fn fmt(v: Option<f64>) -> String {
     v.map_or("–".into(), |x| format!("{x:.2}"))
 }
@@ -141,12 +146,7 @@ fn main() {
         times.push(ms);
         stages.push(format!(
             "{name}: {}",
-            found
-                .timings
-                .iter()
-                .map(|(s, t)| format!("{s} {t:.0}"))
-                .collect::<Vec<_>>()
-                .join(", ")
+            joined(&found.timings, |(s, t)| format!("{s} {t:.0}"))
         ));
         let eval = truth.get("eval").and_then(Value::as_str).unwrap_or("");
         if eval == "negative" {
@@ -191,12 +191,7 @@ fn main() {
         if verbose {
             eprintln!(
                 "{name}: templates by confidence: {}",
-                found
-                    .ranking
-                    .iter()
-                    .map(|(id, c)| format!("{id} {c:.3}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                joined(&found.ranking, |(id, c)| format!("{id} {c:.3}"))
             );
             eprintln!(
                 "{name}: key point errors (% of length): {}",
@@ -204,12 +199,7 @@ fn main() {
             );
             eprintln!(
                 "{name}: curve confidence: {}",
-                found
-                    .curve_confidence
-                    .iter()
-                    .map(|(l, c)| format!("{l} {c:.2}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                joined(&found.curve_confidence, |(l, c)| format!("{l} {c:.2}"))
             );
         }
         let mut cells = Vec::new();
