@@ -78,11 +78,11 @@ impl ForwardMap {
             &crowded(positions.iter().map(|p| p.x), 1.0),
             &crowded(positions.iter().map(|p| p.y), 1.0),
         );
+        // The drag loop re-solves in single precision without refinement
+        // (0.04–0.5 px from the double-precision map on the benchmark
+        // scenes): this map is for display; the final render solves the
+        // inverse map to double precision.
         let mut system = System::factor(grid, &positions, smoothness)?;
-        // The drag loop re-solves in single precision (0.03–0.3 px from the
-        // double-precision map on the benchmark scenes, at half the memory
-        // traffic): this map is for display; the final render solves the
-        // inverse map in double precision.
         system.keep_single();
         Ok(Self { system, tracks })
     }

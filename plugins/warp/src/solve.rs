@@ -7,9 +7,15 @@
 //! the four nodes around p. The constraints enter as a heavily weighted
 //! least-squares term next to the smoothness energy, so the system stays
 //! symmetric positive definite: one Cholesky factorisation, reused for any
-//! new constraint *values* (the preview's drag loop) by back-substitution —
-//! for the preview on a single-precision copy of the factor
-//! ([`System::solve_single`]).
+//! new constraint *values* (the preview's drag loop) by back-substitution.
+//!
+//! The harmonic system is factored in single precision — half the memory
+//! traffic of the dense kernels — and [`System::solve`] refines the result
+//! against the double-precision matrix (mixed-precision iterative
+//! refinement) until it is as good as a double-precision factor's; the
+//! preview's [`System::solve_single`] skips the refinement. The
+//! bi-Laplacian, whose condition number is the harmonic one squared,
+//! converges too slowly that way and is factored in double precision.
 //!
 //! The border nodes are fixed to the identity (the image border stays put).
 
@@ -18,8 +24,9 @@ use faer::perm::Perm;
 use faer::sparse::linalg::cholesky::{
     SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
 };
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, Mat, Par, Side};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use faer::traits::ComplexField;
+use faer::{Conj, Mat, MatMut, Par, Side};
 use restyle_sdk::Point;
 
 use crate::mesh::Grid;
@@ -40,13 +47,41 @@ pub enum Smoothness {
 /// keeping the condition number far from f64's limits.
 const CONSTRAINT_WEIGHT: f64 = 2500.0;
 
+/// How the Cholesky factor is kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    /// Single-precision factor, double-precision answers by refinement
+    /// (the harmonic default; the bi-Laplacian is factored in double
+    /// whatever is asked).
+    Mixed,
+    /// Double-precision factor, solved directly.
+    Double,
+}
+
+/// Refinement stops when the estimated error left is below this, px.
+const REFINED_TO: f64 = 1e-4;
+/// Refinement gives up (and factors in double precision) after this many
+/// single-precision solves; the harmonic system needs 2–3.
+const MAX_REFINE: usize = 8;
+
+/// The Cholesky factor's values.
+enum Factor {
+    /// Single precision; [`System::solve`] refines in double.
+    Single(Vec<f32>),
+    /// Double precision, with the single-precision copy kept by
+    /// [`System::keep_single`].
+    Double(Vec<f64>, Option<Vec<f32>>),
+}
+
 /// A factored system for fixed grid and constraint positions.
 pub struct System {
     grid: Grid,
     /// Node → unknown index, `None` on the border.
     unknown: Vec<Option<u32>>,
     symbolic: SymbolicCholesky<usize>,
-    factor: Vec<f64>,
+    factor: Factor,
+    /// The matrix's lower triangle, for refinement residuals.
+    lower: SparseColMat<usize, f64>,
     /// Per constraint, how it reads the nodes.
     rows: Vec<ConstraintRow>,
     /// Right-hand side from the fixed border alone.
@@ -54,8 +89,6 @@ pub struct System {
     /// The same for the displacement from the identity: `base_rhs − K·id`.
     base_rhs_displacement: Mat<f64>,
     lambda: f64,
-    /// Single-precision copy of `factor` (see [`System::keep_single`]).
-    single: Option<Vec<f32>>,
 }
 
 /// A constraint's bilinear read of the nodes: the unknowns it touches
@@ -299,8 +332,19 @@ fn laplacian_edges(grid: &Grid) -> Vec<(usize, usize, f64)> {
 }
 
 impl System {
-    /// Assemble and factor the system for constraints at `positions`.
+    /// Assemble and factor the system for constraints at `positions`, in
+    /// mixed precision where that converges ([`Precision::Mixed`]).
     pub fn factor(grid: Grid, positions: &[Point], smoothness: Smoothness) -> Result<Self, String> {
+        Self::factor_with(grid, positions, smoothness, Precision::Mixed)
+    }
+
+    /// [`System::factor`] with the factor's precision chosen.
+    pub fn factor_with(
+        grid: Grid,
+        positions: &[Point],
+        smoothness: Smoothness,
+        precision: Precision,
+    ) -> Result<Self, String> {
         let t_start = std::time::Instant::now();
         let mut unknown = vec![None; grid.len()];
         let mut count = 0u32;
@@ -428,30 +472,35 @@ impl System {
         )
         .map_err(|e| format!("cannot analyse the warp system: {e:?}"))?;
         let t_symbolic = std::time::Instant::now();
-        let mut factor = vec![0.0; symbolic.len_val()];
-        // Sequential: on few cores faer's parallel sparse kernels were
-        // slower here (measured 229 ms vs 155 ms for the numeric factor).
-        let par = Par::Seq;
-        let mut mem =
-            MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
-        symbolic
-            .factorize_numeric_llt(
-                &mut factor,
-                mat.as_ref(),
-                Side::Lower,
-                Default::default(),
-                par,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|e| format!("the warp system is not positive definite: {e:?}"))?;
+        let single = match (smoothness, precision) {
+            (Smoothness::Harmonic, Precision::Mixed) => {
+                let values: Vec<f32> = mat.val().iter().map(|&v| v as f32).collect();
+                numeric(
+                    &symbolic,
+                    SparseColMatRef::new(mat.symbolic(), &values),
+                    0.0f32,
+                )
+                .ok()
+            }
+            _ => None,
+        };
+        let factor = match single {
+            Some(f) => Factor::Single(f),
+            // Rounding can make a single-precision factor fail where the
+            // double one holds: then double.
+            None => Factor::Double(double_factor(&symbolic, &mat)?, None),
+        };
         let t_numeric = std::time::Instant::now();
         let base_rhs_displacement = minus_k_identity(&mat, &grid, &unknown, &base_rhs);
         if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
             eprintln!(
-                "warp: {n} unknowns, {} entries, factor {} values; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
+                "warp: {n} unknowns, {} entries, factor {} values in {} precision; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
                 mat.compute_nnz(),
-                factor.len(),
+                symbolic.len_val(),
+                match factor {
+                    Factor::Single(_) => "single",
+                    Factor::Double(..) => "double",
+                },
                 (t_assembled - t_start).as_secs_f64() * 1e3,
                 (t_symbolic - t_assembled).as_secs_f64() * 1e3,
                 (t_numeric - t_symbolic).as_secs_f64() * 1e3
@@ -462,11 +511,11 @@ impl System {
             unknown,
             symbolic,
             factor,
+            lower: mat,
             rows,
             base_rhs,
             base_rhs_displacement,
             lambda,
-            single: None,
         })
     }
 
@@ -475,9 +524,12 @@ impl System {
         &self.grid
     }
 
-    /// Keep a single-precision copy of the factor for [`System::solve_single`].
+    /// Make [`System::solve_single`] fast: a single-precision copy of a
+    /// double-precision factor (a single-precision factor is used as is).
     pub fn keep_single(&mut self) {
-        self.single = Some(self.factor.iter().map(|&v| v as f32).collect());
+        if let Factor::Double(f, copy @ None) = &mut self.factor {
+            *copy = Some(f.iter().map(|&v| v as f32).collect());
+        }
     }
 
     /// `rhs` plus the constraint terms for these values.
@@ -494,68 +546,191 @@ impl System {
     }
 
     /// Node values for these constraint values (one per position given to
-    /// [`System::factor`]): back-substitution only.
+    /// [`System::factor`]), to double precision: back-substitution only
+    /// (with refinement on a single-precision factor).
     pub fn solve(&self, values: &[Point]) -> NodeMap {
         let t0 = std::time::Instant::now();
-        let mut rhs = self.with_constraints(self.base_rhs.clone(), values);
-        // x and y are independent right-hand sides: one per core.
-        let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.factor);
-        let solve_col = |col: faer::MatMut<'_, f64>| {
-            let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
-            llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut mem));
+        let map = match &self.factor {
+            Factor::Double(f, _) => {
+                let rhs = self.with_constraints(self.base_rhs.clone(), values);
+                self.positions(solve_columns(&self.symbolic, f, rhs))
+            }
+            Factor::Single(f) => {
+                let rhs = self.with_constraints(self.base_rhs_displacement.clone(), values);
+                let (d, converged) = self.refine(f, rhs.as_ref());
+                // Not seen on harmonic systems: factor in double, slow but
+                // exact (and keep the best refined answer should even that fail).
+                let exact = (!converged)
+                    .then(|| double_factor(&self.symbolic, &self.lower).ok())
+                    .flatten();
+                match exact {
+                    Some(f) => self.displaced(solve_columns(&self.symbolic, &f, rhs)),
+                    None => self.displaced(d),
+                }
+            }
         };
-        let t1 = std::time::Instant::now();
-        let (cx, cy) = rhs.as_mut().split_at_col_mut(1);
-        rayon::join(|| solve_col(cx), || solve_col(cy));
         if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
-            eprintln!(
-                "solve: rhs {:.1} ms, triangular {:.1} ms",
-                (t1 - t0).as_secs_f64() * 1e3,
-                t1.elapsed().as_secs_f64() * 1e3
-            );
+            eprintln!("solve: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
         }
+        map
+    }
+
+    /// The displacement solving `K d = b` to double precision by
+    /// iterative refinement on the single-precision factor `f`, each
+    /// column on its own core; and whether both converged.
+    fn refine(&self, f: &[f32], b: faer::MatRef<'_, f64>) -> (Mat<f64>, bool) {
+        let column = |j: usize| -> (Vec<f64>, bool) {
+            let b: Vec<f64> = b.col(j).iter().copied().collect();
+            let mut x = vec![0.0; b.len()];
+            let mut r = b.clone();
+            let mut last = f64::INFINITY;
+            for _ in 0..MAX_REFINE {
+                let mut d: Vec<f32> = r.iter().map(|&v| v as f32).collect();
+                solve_in_place(&self.symbolic, f, &mut d);
+                let mut size = 0.0f64;
+                for (x, d) in x.iter_mut().zip(&d) {
+                    *x += *d as f64;
+                    size = size.max(d.abs() as f64);
+                }
+                // Corrections shrink geometrically; what is left after
+                // this one is about size · ρ / (1 − ρ), ρ measured from
+                // the last two (so at least two solves).
+                let rho = size / last;
+                if size == 0.0
+                    || last.is_finite() && rho < 0.5 && size * rho / (1.0 - rho) < REFINED_TO
+                {
+                    return (x, true);
+                }
+                last = size;
+                residual(&self.lower, &b, &x, &mut r);
+            }
+            (x, false)
+        };
+        let ((x, cx), (y, cy)) = rayon::join(|| column(0), || column(1));
+        let d = Mat::from_fn(x.len(), 2, |i, j| if j == 0 { x[i] } else { y[i] });
+        (d, cx && cy)
+    }
+
+    /// Node values from solved positions of the unknowns.
+    fn positions(&self, p: Mat<f64>) -> NodeMap {
         let mut map = NodeMap::identity(self.grid.clone());
         for (node, u) in self.unknown.iter().enumerate() {
             if let Some(u) = u {
-                map.values[node] = Point::new(rhs[(*u as usize, 0)], rhs[(*u as usize, 1)]);
+                map.values[node] = Point::new(p[(*u as usize, 0)], p[(*u as usize, 1)]);
             }
         }
         map
     }
 
-    /// [`System::solve`] with the single-precision factor kept by
-    /// [`System::keep_single`] (or in double precision without one): half
-    /// the memory traffic of the back-substitution, for re-solves where
-    /// speed matters more than the last digits — the preview's drag loop.
-    /// It solves for the displacement from the identity, so the rounding
-    /// scales with how far things move rather than with where they are
-    /// (a throwaway trial solving the positions themselves in single
-    /// precision was 1.2 px off on the benchmark scene). Measured from
-    /// the double-precision map (`warp-bench resolve`): 0.03 px on the
-    /// benchmark's moderate edit, 0.09 px on the ×3 edit, 0.3 px at 24 MP
-    /// where everything moves 4× as far — fine for display, not for the
-    /// final render, which uses [`System::solve`].
-    pub fn solve_single(&self, values: &[Point]) -> NodeMap {
-        let Some(single) = &self.single else {
-            return self.solve(values);
-        };
-        let rhs = self.with_constraints(self.base_rhs_displacement.clone(), values);
-        let mut d = Mat::<f32>::from_fn(rhs.nrows(), 2, |i, j| rhs[(i, j)] as f32);
-        let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, single);
-        let solve_col = |col: faer::MatMut<'_, f32>| {
-            let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f32>(1, Par::Seq));
-            llt.solve_in_place_with_conj(Conj::No, col, Par::Seq, MemStack::new(&mut mem));
-        };
-        let (cx, cy) = d.as_mut().split_at_col_mut(1);
-        rayon::join(|| solve_col(cx), || solve_col(cy));
+    /// Node values from solved displacements of the unknowns.
+    fn displaced(&self, d: Mat<f64>) -> NodeMap {
         let mut map = NodeMap::identity(self.grid.clone());
         for (node, u) in self.unknown.iter().enumerate() {
             if let Some(u) = u {
-                let (dx, dy) = (d[(*u as usize, 0)] as f64, d[(*u as usize, 1)] as f64);
-                map.values[node] = map.values[node] + Point::new(dx, dy);
+                map.values[node] =
+                    map.values[node] + Point::new(d[(*u as usize, 0)], d[(*u as usize, 1)]);
             }
         }
         map
+    }
+
+    /// [`System::solve`] without refinement, on the single-precision factor
+    /// (or the copy kept by [`System::keep_single`]; without either, in
+    /// double precision): half the memory traffic of a double-precision
+    /// back-substitution, for re-solves where speed matters more than the
+    /// last digits — the preview's drag loop. It solves for the
+    /// displacement from the identity, so the rounding scales with how far
+    /// things move rather than with where they are (a throwaway trial
+    /// solving the positions themselves in single precision was 1.2 px off
+    /// on the benchmark scene). Measured from the refined map (`warp-bench
+    /// resolve`): 0.05 px on the benchmark's moderate edit, 0.14 px on the
+    /// ×3 edit, 0.47 px at 24 MP where everything moves 4× as far — fine
+    /// for display, not for the final render, which uses [`System::solve`].
+    pub fn solve_single(&self, values: &[Point]) -> NodeMap {
+        let single = match &self.factor {
+            Factor::Single(f) | Factor::Double(_, Some(f)) => f,
+            Factor::Double(_, None) => return self.solve(values),
+        };
+        let rhs = self.with_constraints(self.base_rhs_displacement.clone(), values);
+        let mut d = Mat::<f32>::from_fn(rhs.nrows(), 2, |i, j| rhs[(i, j)] as f32);
+        let (cx, cy) = d.as_mut().split_at_col_mut(1);
+        rayon::join(
+            || solve_mat(&self.symbolic, single, cx),
+            || solve_mat(&self.symbolic, single, cy),
+        );
+        self.displaced(Mat::from_fn(d.nrows(), 2, |i, j| d[(i, j)] as f64))
+    }
+}
+
+/// The numeric Cholesky factor of `lower` (the lower triangle).
+fn numeric<T: ComplexField + Copy>(
+    symbolic: &SymbolicCholesky<usize>,
+    lower: SparseColMatRef<'_, usize, T>,
+    zero: T,
+) -> Result<Vec<T>, String> {
+    let mut factor = vec![zero; symbolic.len_val()];
+    // Sequential: on few cores faer's parallel sparse kernels were
+    // slower here (measured 229 ms vs 155 ms for the numeric factor).
+    let par = Par::Seq;
+    let mut mem =
+        MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<T>(par, Default::default()));
+    symbolic
+        .factorize_numeric_llt(
+            &mut factor,
+            lower,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map_err(|e| format!("the warp system is not positive definite: {e:?}"))?;
+    Ok(factor)
+}
+
+fn double_factor(
+    symbolic: &SymbolicCholesky<usize>,
+    lower: &SparseColMat<usize, f64>,
+) -> Result<Vec<f64>, String> {
+    numeric(symbolic, lower.as_ref(), 0.0f64)
+}
+
+/// Solve in place for the columns of `rhs` (one per core).
+fn solve_columns(symbolic: &SymbolicCholesky<usize>, f: &[f64], mut rhs: Mat<f64>) -> Mat<f64> {
+    let (cx, cy) = rhs.as_mut().split_at_col_mut(1);
+    rayon::join(|| solve_mat(symbolic, f, cx), || solve_mat(symbolic, f, cy));
+    rhs
+}
+
+fn solve_in_place<T: ComplexField>(symbolic: &SymbolicCholesky<usize>, f: &[T], col: &mut [T]) {
+    let n = col.len();
+    solve_mat(symbolic, f, MatMut::from_column_major_slice_mut(col, n, 1));
+}
+
+fn solve_mat<T: ComplexField>(symbolic: &SymbolicCholesky<usize>, f: &[T], rhs: MatMut<'_, T>) {
+    let llt = faer::sparse::linalg::cholesky::LltRef::new(symbolic, f);
+    let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<T>(rhs.ncols(), Par::Seq));
+    llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut mem));
+}
+
+/// `r = b − K·x`, `K` given by its lower triangle.
+fn residual(lower: &SparseColMat<usize, f64>, b: &[f64], x: &[f64], r: &mut [f64]) {
+    r.copy_from_slice(b);
+    let (cp, ri, val) = (
+        lower.symbolic().col_ptr(),
+        lower.symbolic().row_idx(),
+        lower.val(),
+    );
+    for c in 0..x.len() {
+        let mut below = 0.0;
+        for k in cp[c]..cp[c + 1] {
+            let (row, v) = (ri[k], val[k]);
+            r[row] -= v * x[c];
+            if row != c {
+                below += v * x[row];
+            }
+        }
+        r[c] -= below;
     }
 }
 
@@ -602,13 +777,53 @@ mod tests {
         }
     }
 
-    #[test]
-    fn single_precision_resolve_stays_close_to_double() {
+    fn worst(a: &NodeMap, b: &NodeMap) -> f64 {
+        a.values
+            .iter()
+            .zip(&b.values)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f64::max)
+    }
+
+    fn lifted() -> (Vec<Point>, Vec<Point>) {
         let pos: Vec<Point> = (0..40)
             .map(|k| Point::new(6.5 + k as f64 * 1.3, 20.2 + 0.2 * k as f64))
             .collect();
-        let vals: Vec<Point> = pos.iter().map(|p| *p + Point::new(2.0, -7.0)).collect();
-        let mut sys = System::factor(grid(), &pos, Smoothness::Harmonic).unwrap();
+        let vals = pos.iter().map(|p| *p + Point::new(2.0, -7.0)).collect();
+        (pos, vals)
+    }
+
+    #[test]
+    fn mixed_precision_solve_matches_a_double_precision_factor() {
+        let (pos, vals) = lifted();
+        let double = System::factor_with(grid(), &pos, Smoothness::Harmonic, Precision::Double)
+            .unwrap()
+            .solve(&vals);
+        let mixed = System::factor(grid(), &pos, Smoothness::Harmonic).unwrap();
+        assert!(
+            matches!(mixed.factor, Factor::Single(_)),
+            "harmonic: single factor"
+        );
+        let refined = mixed.solve(&vals);
+        assert!(
+            worst(&refined, &double) < 1e-4,
+            "{}",
+            worst(&refined, &double)
+        );
+        // Without refinement it is visibly less exact: the refinement did
+        // the work.
+        let unrefined = mixed.solve_single(&vals);
+        assert!(worst(&unrefined, &double) > 10.0 * worst(&refined, &double));
+        // The bi-Laplacian is factored in double whatever is asked.
+        let bi = System::factor(grid(), &pos, Smoothness::Biharmonic).unwrap();
+        assert!(matches!(bi.factor, Factor::Double(_, None)));
+    }
+
+    #[test]
+    fn single_precision_resolve_stays_close_to_double() {
+        let (pos, vals) = lifted();
+        let mut sys =
+            System::factor_with(grid(), &pos, Smoothness::Harmonic, Precision::Double).unwrap();
         let exact = sys.solve(&vals);
         assert_eq!(
             sys.solve_single(&vals).values,
@@ -617,14 +832,33 @@ mod tests {
         );
         sys.keep_single();
         let fast = sys.solve_single(&vals);
-        let worst = fast
-            .values
-            .iter()
-            .zip(&exact.values)
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f64::max);
-        assert!(worst < 0.01, "{worst}");
-        assert!(worst > 0.0, "really single precision");
+        let w = worst(&fast, &exact);
+        assert!(w < 0.01, "{w}");
+        assert!(w > 0.0, "really single precision");
+    }
+
+    #[test]
+    fn refinement_residual_is_b_minus_kx() {
+        // K from a tiny system, checked against a dense product.
+        let (pos, _) = lifted();
+        let sys = System::factor(grid(), &pos, Smoothness::Harmonic).unwrap();
+        let n = sys.lower.nrows();
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+        let mut r = vec![0.0; n];
+        residual(&sys.lower, &b, &x, &mut r);
+        let dense = sys.lower.to_dense();
+        for i in 0..n {
+            let mut kx = 0.0;
+            for j in 0..n {
+                let v = if i >= j { dense[(i, j)] } else { dense[(j, i)] };
+                kx += v * x[j];
+            }
+            assert!(
+                (r[i] - (b[i] - kx)).abs() < 1e-6 * (1.0 + kx.abs()),
+                "row {i}"
+            );
+        }
     }
 
     #[test]

@@ -230,13 +230,14 @@ fn resolve(scene_name: &str) -> Value {
     let (w, h) = (s.width as f64, s.height as f64);
     let step = opts.step_for(w, h).expect("default step");
     let grid = restyle_warp::mesh::Grid::centred(w, h, step, &[], &[]);
-    // The preview's path: factor, keep the single-precision copy, solve in
-    // single precision; the double-precision re-solve for comparison.
+    // The preview's path: factor (in single precision for the harmonic
+    // map), solve in single precision without refinement; the refined
+    // (double-precision) re-solve for comparison.
     let (mut cold, mut warm, mut warm64, mut err) = (vec![], vec![], vec![], 0.0f64);
-    for k in 0..5 {
+    for k in 0..11 {
         let values: Vec<Point> = pairs
             .iter()
-            .map(|p| p.source.lerp(p.target, 0.2 * (k + 1) as f64))
+            .map(|p| p.source.lerp(p.target, (k + 1) as f64 / 11.0))
             .collect();
         let t = Instant::now();
         let mut sys =
@@ -499,7 +500,7 @@ fn main() {
             r["single_err_px"].as_f64(),
         ) {
             println!(
-                "{}: forward-map cold solve {c:.1} ms, target-only re-solve {w:.1} ms ({:.1}× faster; single precision, {e:.3} px max from double, whose re-solve takes {w64:.1} ms: {:.1}×)\n",
+                "{}: forward-map cold solve {c:.1} ms, target-only re-solve {w:.1} ms ({:.1}× faster; single precision, {e:.3} px max from the refined map, whose re-solve takes {w64:.1} ms: {:.1}×)\n",
                 s.name,
                 c / w,
                 c / w64
