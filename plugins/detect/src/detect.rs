@@ -20,12 +20,21 @@ use crate::raster;
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 
-/// ε of the log-brightness edges used when plain edges show no wheels in
-/// a dark picture.
+/// ε of the log-brightness edges used first on a dark picture.
 pub const LOG_EPSILON: f32 = 0.1;
 
 /// Mean brightness (0..1) below which a picture counts as dark.
 pub const DARK: f32 = 0.3;
+
+/// On log-brightness edges, merged pieces shorter than this fraction of
+/// the anchor's length (the wheelbase) are left out of registration and
+/// selection. Those edges amplify texture — foliage, grass — into short
+/// pieces everywhere, which pulled the template into the trees of the
+/// orchard photo; body lines run for a good part of the wheelbase.
+/// Chosen on that one photo (docs/benchmarks.md: 0.06–0.10 all do about as
+/// well, 0.12 loses its belt line); plain edges keep every piece, since a
+/// sketch's strokes are short.
+pub const TEXTURE_PIECE: f64 = 0.1;
 
 fn mean_brightness(rgb: &raster::Rgbf) -> f32 {
     let n = (rgb.width() as usize * rgb.height() as usize).max(1) as f32;
@@ -196,7 +205,50 @@ struct Shared<'a> {
 }
 
 /// [`detect_any`] on the picture already scaled to the working size.
+/// A dark picture with wheel-anchored templates goes to steep
+/// log-brightness edges first, which lift steps in the shadows (tyres)
+/// above the thresholds, and to plain edges if those show no wheel pair;
+/// any other picture to plain edges alone (elsewhere log edges are noise,
+/// and slow).
 fn detect_working(
+    work: &raster::Working,
+    templates: &[Template],
+    opts: &Options,
+    host: &Host<'_>,
+    clock: Clock,
+) -> Detection {
+    let dark = opts.edges.log_epsilon.is_none()
+        && templates
+            .iter()
+            .all(|t| matches!(t.anchor, Anchor::Wheels { .. }))
+        && mean_brightness(&work.rgb) < DARK;
+    if !dark {
+        return detect_pass(work, templates, opts, host, clock);
+    }
+    let mut log = opts.clone();
+    log.edges.log_epsilon = Some(LOG_EPSILON);
+    let mut d = detect_pass(work, templates, &log, host, clock);
+    if d.wheels.is_empty() && !d.cancelled {
+        let clock = Clock {
+            last: Instant::now(),
+            timings: std::mem::take(&mut d.timings),
+        };
+        let mut plain = detect_pass(work, templates, opts, host, clock);
+        plain.warnings.insert(
+            0,
+            "dark picture without a wheel pair in log-brightness edges: plain edges used".into(),
+        );
+        return plain;
+    }
+    d.warnings.insert(
+        0,
+        "dark picture: edges found on log brightness (tyres in shadow)".into(),
+    );
+    d
+}
+
+/// One pass of the pipeline with these edge settings.
+fn detect_pass(
     work: &raster::Working,
     templates: &[Template],
     opts: &Options,
@@ -246,24 +298,6 @@ fn detect_working(
     clock.lap("wheels");
     if host.is_cancelled() {
         return Detection::stopped();
-    }
-    if anchors.iter().all(Option::is_none)
-        && templates.iter().all(wheeled)
-        && opts.edges.log_epsilon.is_none()
-        && mean_brightness(&work.rgb) < DARK
-    {
-        // Tyres in shadow in a dark photo: try once more with steep
-        // log-brightness edges. Only for dark pictures: elsewhere they are
-        // noise, and slow.
-        let mut retry = opts.clone();
-        retry.edges.log_epsilon = Some(LOG_EPSILON);
-        let mut d = detect_working(work, templates, &retry, host, clock);
-        d.warnings.insert(
-            0,
-            "dark picture without a wheel pair in the plain edges: retried on log brightness"
-                .into(),
-        );
-        return d;
     }
     host.progress(0.6, "registering the template");
     let mut out = if templates.len() == 1 {
@@ -394,10 +428,13 @@ fn finish(
             }
         }
     }
-    let merged: Vec<Piece> = pieces
+    let mut merged: Vec<Piece> = pieces
         .into_iter()
         .flat_map(|ps| quadric::merge(ps, opts.merge_tol))
         .collect();
+    if opts.edges.log_epsilon.is_some() {
+        drop_short(&mut merged, TEXTURE_PIECE * anchor.length());
+    }
     dbg.quadrics(&work.rgb, &merged);
     clock.lap("merge");
     let mut points = Vec::new();
@@ -663,6 +700,16 @@ enum AnchorFound {
     Box([f64; 4]),
 }
 
+impl AnchorFound {
+    /// The product's yardstick: the wheelbase, or the box's width.
+    fn length(&self) -> f64 {
+        match self {
+            Self::Wheels(p) => (p.right.cx - p.left.cx).hypot(p.right.cy - p.left.cy),
+            Self::Box(b) => b[2] - b[0],
+        }
+    }
+}
+
 fn round3(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
 }
@@ -735,6 +782,11 @@ fn tyre_of(edges: &Edges, c: Circle) -> Circle {
         ..c
     };
     hough::refine(edges, grown)
+}
+
+/// Keep the pieces at least `min_length` long.
+fn drop_short(pieces: &mut Vec<Piece>, min_length: f64) {
+    pieces.retain(|p| p.length() >= min_length);
 }
 
 /// Mean position of the highest edge points above and around the wheels
@@ -1100,6 +1152,48 @@ mod tests {
         for k in ["hood_front", "roof_top", "arch_top_front", "belt_front"] {
             assert_eq!(dir(k), None, "{k}");
         }
+    }
+
+    #[test]
+    fn a_dark_picture_is_read_on_log_brightness() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        // White paper at a quarter of its brightness: mean under DARK.
+        let mut dark = drawing_of(&car);
+        let Pixels::U8(px) = dark.pixels_mut() else {
+            panic!("8-bit drawing")
+        };
+        px.iter_mut().for_each(|v| *v /= 4);
+        let d = detect(&dark, &car, &Options::default(), &Host::detached());
+        assert!(
+            d.warnings
+                .iter()
+                .any(|w| w.contains("edges found on log brightness")),
+            "{:?}",
+            d.warnings
+        );
+        assert_eq!(d.wheels.len(), 2);
+        assert!(
+            d.confidence > Options::default().min_confidence,
+            "{}",
+            d.confidence
+        );
+        assert!(d.curves.iter().any(|c| c.id == "roof_line"));
+    }
+
+    #[test]
+    fn short_pieces_are_dropped_long_ones_kept() {
+        let piece = |len: f64| {
+            let points: Vec<[f64; 2]> = (0..=10).map(|k| [k as f64 * len / 10.0, 5.0]).collect();
+            Piece {
+                ctrl: [points[0], points[5], points[10]],
+                points,
+                error: 0.0,
+            }
+        };
+        let mut pieces = vec![piece(20.0), piece(80.0), piece(74.0), piece(75.0)];
+        drop_short(&mut pieces, 75.0);
+        let kept: Vec<f64> = pieces.iter().map(|p| p.length().round()).collect();
+        assert_eq!(kept, vec![80.0, 75.0]);
     }
 
     #[test]
