@@ -365,12 +365,8 @@ fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
     match &template.anchor {
         Anchor::Wheels { radius_range, .. } => {
             hough::wheel_pair(&shared.cands, (w, h), *radius_range).map(|p| {
-                let grow = |c: Circle| tyre_of(&shared.edges, c);
-                AnchorFound::Wheels(hough::WheelPair {
-                    left: grow(p.left),
-                    right: grow(p.right),
-                    ..p
-                })
+                let (left, right) = tyres_of(&shared.edges, p.left, p.right);
+                AnchorFound::Wheels(hough::WheelPair { left, right, ..p })
             })
         }
         Anchor::Box => silhouette_box(&shared.work.rgb).map(AnchorFound::Box),
@@ -714,12 +710,41 @@ fn round3(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
 }
 
+/// Both wheels grown to their tyres ([`tyre_radii`]). A car's two tyres
+/// are one size (perspective changes that by a few per cent), so the pair
+/// is the largest candidate of each within [`TYRE_RATIO`] of the other;
+/// where no such pair exists, each wheel's own largest.
+fn tyres_of(edges: &Edges, a: Circle, b: Circle) -> (Circle, Circle) {
+    let (ra, rb) = (tyre_radii(edges, a), tyre_radii(edges, b));
+    let (pa, pb) = ra
+        .iter()
+        .flat_map(|&x| rb.iter().map(move |&y| (x, y)))
+        .filter(|&(x, y)| x.max(y) as f64 <= TYRE_RATIO * x.min(y) as f64)
+        .max_by_key(|&(x, y)| (x + y, x))
+        .unwrap_or((ra[0], rb[0]));
+    let grown = |c: Circle, rho: usize| {
+        hough::refine(
+            edges,
+            Circle {
+                r: rho as f64 + 0.5,
+                ..c
+            },
+        )
+    };
+    (grown(a, pa), grown(b, pb))
+}
+
+/// Largest over smallest tyre radius of one car: a side view shows both at
+/// one size, a view 15° off (the orchard photo) about 10 % apart.
+const TYRE_RATIO: f64 = 1.1;
+
 /// A rim and its tyre are concentric circles, and the arch above them
 /// another; the template means the tyre. The tyre's lower half is always
-/// seen against the ground or background, the arch never has one: take
-/// the largest radius around the centre whose lower-half edge support is
-/// a local peak and at least a third of the best there.
-fn tyre_of(edges: &Edges, c: Circle) -> Circle {
+/// seen against the ground or background, the arch never has one: the
+/// candidates are the radii around the centre whose lower-half edge
+/// support is a peak over ±3 px and at least a third of the best there,
+/// largest first (the Hough radius where none is).
+fn tyre_radii(edges: &Edges, c: Circle) -> Vec<usize> {
     let r_max = 2.1 * c.r;
     let bins = r_max.ceil() as usize + 2;
     let mut count = vec![0.0f64; bins];
@@ -760,16 +785,25 @@ fn tyre_of(edges: &Edges, c: Circle) -> Circle {
     let lo = (0.95 * c.r) as usize;
     let hi = (r_max as usize).min(bins - 2);
     let best = (lo..hi).map(support).fold(0.0, f64::max);
-    let rho = (lo..hi)
+    let mut radii: Vec<usize> = (lo..hi)
         .rev()
-        .find(|&rho| {
+        .filter(|&rho| {
             let v = support(rho);
-            v >= (0.3 * best).max(0.25) && v >= support(rho + 1) && v >= support(rho - 1)
+            // A peak over ±3 px: texture in the lower half (grass)
+            // ripples the profile from pixel to pixel, a tyre's edge
+            // stands out. With the pair rule of `tyres_of`, ±1 px took
+            // the orchard photo's rear tyre at 96 px for 82, ±2 to ±4 px
+            // all give 87 (without the rule: 101).
+            v >= (0.3 * best).max(0.25)
+                && (1..=3).all(|k| v >= support(rho + k) && v >= support(rho.saturating_sub(k)))
         })
-        .unwrap_or(c.r as usize);
+        .collect();
+    if radii.is_empty() {
+        radii.push(c.r as usize);
+    }
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         eprintln!(
-            "tyre_of r={:.1} best={best:.2} rho={rho} profile={:?}",
+            "tyre_radii r={:.1} best={best:.2} candidates={radii:?} profile={:?}",
             c.r,
             (lo..hi)
                 .step_by(3)
@@ -777,11 +811,7 @@ fn tyre_of(edges: &Edges, c: Circle) -> Circle {
                 .collect::<Vec<_>>()
         );
     }
-    let grown = Circle {
-        r: rho as f64 + 0.5,
-        ..c
-    };
-    hough::refine(edges, grown)
+    radii
 }
 
 /// Keep the pieces at least `min_length` long.
