@@ -1210,6 +1210,51 @@ mod tests {
         assert!(d.curves.iter().any(|c| c.id == "roof_line"));
     }
 
+    /// Edge pixels on the lower halves of rings of these radii around
+    /// each centre, with radial gradients.
+    fn rings(centres: &[([f64; 2], &[f64])]) -> Edges {
+        let (w, h) = (400usize, 160usize);
+        let mut e = Edges {
+            width: w,
+            height: h,
+            magnitude: vec![0.0; w * h],
+            direction: vec![[1.0, 0.0]; w * h],
+            edge: vec![false; w * h],
+        };
+        for (c, radii) in centres {
+            for &r in *radii {
+                for k in 0..720 {
+                    let a = k as f64 * std::f64::consts::PI / 720.0;
+                    let (x, y) = (c[0] + r * a.cos(), c[1] + r * a.sin());
+                    let i = y as usize * w + x as usize;
+                    e.edge[i] = true;
+                    e.magnitude[i] = 1.0;
+                    e.direction[i] = [a.cos() as f32, a.sin() as f32];
+                }
+            }
+        }
+        e
+    }
+
+    #[test]
+    fn tyres_are_grown_as_a_pair_of_one_size() {
+        // Left: its tyre at 30 px and a ring at 40 (a mud flap, say);
+        // right: its tyre at 31 alone. The left wheel alone would take 40.
+        let (l, r) = ([100.0, 60.0], [300.0, 60.0]);
+        let edges = rings(&[(l, &[30.0, 40.0]), (r, &[31.0])]);
+        let circle = |c: [f64; 2]| Circle {
+            cx: c[0],
+            cy: c[1],
+            r: 20.0,
+            score: 1.0,
+        };
+        let alone = tyre_radii(&edges, circle(l))[0] as f64;
+        assert!((alone - 40.0).abs() <= 2.5, "{alone}");
+        let (a, b) = tyres_of(&edges, circle(l), circle(r));
+        assert!((a.r - 30.0).abs() < 1.5, "{a:?}");
+        assert!((b.r - 31.0).abs() < 1.5, "{b:?}");
+    }
+
     #[test]
     fn short_pieces_are_dropped_long_ones_kept() {
         let piece = |len: f64| {
