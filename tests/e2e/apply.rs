@@ -8,16 +8,12 @@ fn pixel16(img: &image::DynamicImage, x: u32, y: u32) -> [u16; 4] {
 
 #[test]
 fn overlay_on_8_bit_png_changes_curve_pixels_only() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (input, curves, out) = (
-        d.path().join("in.png"),
-        d.path().join("c.json"),
-        d.path().join("out.png"),
-    );
+    let s = Scratch::new();
+    let (input, curves, out) = (s.file("in.png"), s.file("c.json"), s.file("out.png"));
     write_rgb8(&input, [200, 200, 200]);
     std::fs::write(&curves, CURVES).unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(&input)
@@ -54,16 +50,12 @@ fn overlay_on_8_bit_png_changes_curve_pixels_only() {
 
 #[test]
 fn overlay_on_16_bit_rgba_keeps_depth_and_far_pixels_exactly() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (input, curves, out) = (
-        d.path().join("in16.png"),
-        d.path().join("c.json"),
-        d.path().join("out16.png"),
-    );
+    let s = Scratch::new();
+    let (input, curves, out) = (s.file("in16.png"), s.file("c.json"), s.file("out16.png"));
     write_rgba16(&input);
     std::fs::write(&curves, CURVES).unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(&input)
@@ -88,17 +80,17 @@ fn overlay_on_16_bit_rgba_keeps_depth_and_far_pixels_exactly() {
 
 #[test]
 fn save_curves_round_trips_unknown_fields() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let (input, curves, out, saved) = (
-        d.path().join("in.png"),
-        d.path().join("c.json"),
-        d.path().join("out.png"),
-        d.path().join("saved.json"),
+        s.file("in.png"),
+        s.file("c.json"),
+        s.file("out.png"),
+        s.file("saved.json"),
     );
     write_rgb8(&input, [0, 0, 0]);
     std::fs::write(&curves, CURVES).unwrap();
-    run(restyle(home.path(), &[])
+    run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(&input)
@@ -118,8 +110,8 @@ fn save_curves_round_trips_unknown_fields() {
 
 #[test]
 fn filter_help_is_generated_from_the_descriptor() {
-    let home = tempfile::tempdir().unwrap();
-    let r = run(restyle(home.path(), &[]).args(["apply", "overlay", "--help"]));
+    let s = Scratch::new();
+    let r = run(s.restyle(&[]).args(["apply", "overlay", "--help"]));
     r.expect_code(0);
     assert!(r.stdout.contains("line_width=<number>"), "{}", r.stdout);
     assert!(
@@ -132,11 +124,10 @@ fn filter_help_is_generated_from_the_descriptor() {
 
 #[test]
 fn unknown_key_and_out_of_range_list_the_valid_keys() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let input = d.path().join("in.png");
+    let s = Scratch::new();
+    let input = s.file("in.png");
     write_rgb8(&input, [1, 2, 3]);
-    let out = d.path().join("out.png");
+    let out = s.file("out.png");
     for (arg, expect) in [
         ("widht=3", "unknown parameter \"widht\""),
         (
@@ -145,7 +136,8 @@ fn unknown_key_and_out_of_range_list_the_valid_keys() {
         ),
         ("show=all", "expected one of both | source | target"),
     ] {
-        let r = run(restyle(home.path(), &[])
+        let r = run(s
+            .restyle(&[])
             .arg("apply")
             .arg("overlay")
             .arg(&input)
@@ -166,12 +158,12 @@ fn unknown_key_and_out_of_range_list_the_valid_keys() {
 
 #[test]
 fn corrupt_image_fails_naming_the_file_and_writes_nothing() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let input = d.path().join("broken.png");
+    let s = Scratch::new();
+    let input = s.file("broken.png");
     std::fs::write(&input, b"\x89PNG\r\n\x1a\n\0\0\0\rIHDRgarbage").unwrap();
-    let out = d.path().join("out.png");
-    let r = run(restyle(home.path(), &[])
+    let out = s.file("out.png");
+    let r = run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(&input)
@@ -183,21 +175,17 @@ fn corrupt_image_fails_naming_the_file_and_writes_nothing() {
         "{}",
         r.stderr
     );
-    assert_eq!(listing(d.path()), ["broken.png"]);
+    assert_eq!(listing(s.dir()), ["broken.png"]);
 }
 
 #[test]
 fn truncated_curves_file_fails_with_position_and_writes_nothing() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (input, curves, out) = (
-        d.path().join("in.png"),
-        d.path().join("cut.json"),
-        d.path().join("out.png"),
-    );
+    let s = Scratch::new();
+    let (input, curves, out) = (s.file("in.png"), s.file("cut.json"), s.file("out.png"));
     write_rgb8(&input, [9, 9, 9]);
     std::fs::write(&curves, &CURVES[..CURVES.len() / 2]).unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(&input)
@@ -216,20 +204,16 @@ fn truncated_curves_file_fails_with_position_and_writes_nothing() {
 
 #[test]
 fn bad_control_point_count_names_the_curve() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (input, curves, out) = (
-        d.path().join("in.png"),
-        d.path().join("c.json"),
-        d.path().join("out.png"),
-    );
+    let s = Scratch::new();
+    let (input, curves, out) = (s.file("in.png"), s.file("c.json"), s.file("out.png"));
     write_rgb8(&input, [9, 9, 9]);
     std::fs::write(
         &curves,
         r#"{"curves":[{"id":"roof","source":[[0,0],[1,1],[2,2],[3,3],[4,4]]}]}"#,
     )
     .unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(&input)
@@ -248,13 +232,13 @@ fn bad_control_point_count_names_the_curve() {
 
 #[test]
 fn output_over_input_is_refused() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let input = d.path().join("in.png");
+    let s = Scratch::new();
+    let input = s.file("in.png");
     write_rgb8(&input, [50, 60, 70]);
     let before = std::fs::read(&input).unwrap();
-    let same = d.path().join(".").join("in.png");
-    let r = run(restyle(home.path(), &[])
+    let same = s.file(".").join("in.png");
+    let r = run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(&input)
@@ -267,12 +251,12 @@ fn output_over_input_is_refused() {
 
 #[test]
 fn panicking_filter_is_an_error_not_a_crash() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let input = d.path().join("in.png");
+    let s = Scratch::new();
+    let input = s.file("in.png");
     write_rgb8(&input, [0, 0, 0]);
-    let out = d.path().join("out.png");
-    let r = run(restyle(home.path(), &[&fixture_plugins()])
+    let out = s.file("out.png");
+    let r = run(s
+        .restyle(&[&fixture_plugins()])
         .args(["apply", "test.panic"])
         .arg(&input)
         .arg("-o")
@@ -291,12 +275,12 @@ fn panicking_filter_is_an_error_not_a_crash() {
 
 #[test]
 fn plugin_guide_example_loads_and_runs() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let input = d.path().join("in.png");
+    let s = Scratch::new();
+    let input = s.file("in.png");
     write_rgb8(&input, [10, 100, 250]);
-    let out = d.path().join("inv.png");
-    run(restyle(home.path(), &[&fixture_plugins()])
+    let out = s.file("inv.png");
+    run(s
+        .restyle(&[&fixture_plugins()])
         .args(["apply", "acme.invert"])
         .arg(&input)
         .arg("-o")
@@ -308,11 +292,11 @@ fn plugin_guide_example_loads_and_runs() {
 
 #[test]
 fn bundled_sample_overlay() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let samples = repo_root().join("docs/samples");
-    let out = d.path().join("skoda.png");
-    run(restyle(home.path(), &[])
+    let out = s.file("skoda.png");
+    run(s
+        .restyle(&[])
         .arg("apply")
         .arg("overlay")
         .arg(samples.join("skoda-hatchback-side.png"))

@@ -4,9 +4,8 @@ use restyle_tests::*;
 
 #[test]
 fn folder_with_a_corrupt_file_processes_the_others() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let inputs = d.path().join("in");
+    let s = Scratch::new();
+    let inputs = s.file("in");
     std::fs::create_dir(&inputs).unwrap();
     for (i, c) in [[10u8, 20, 30], [40, 50, 60], [70, 80, 90]]
         .iter()
@@ -15,10 +14,11 @@ fn folder_with_a_corrupt_file_processes_the_others() {
         write_rgb8(&inputs.join(format!("good{i}.png")), *c);
     }
     std::fs::write(inputs.join("corrupt.png"), b"\x89PNG\r\n\x1a\nnope").unwrap();
-    let pipe = d.path().join("p.toml");
+    let pipe = s.file("p.toml");
     std::fs::write(&pipe, "[[step]]\nfilter = \"overlay\"\n").unwrap();
-    let out = d.path().join("out");
-    let r = run(restyle(home.path(), &[])
+    let out = s.file("out");
+    let r = run(s
+        .restyle(&[])
         .arg("batch")
         .arg(&pipe)
         .arg(&inputs)
@@ -36,15 +36,15 @@ fn folder_with_a_corrupt_file_processes_the_others() {
 
 #[test]
 fn a_plugin_panic_fails_that_file_and_the_host_goes_on() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (white, black) = (d.path().join("white.png"), d.path().join("black.png"));
+    let s = Scratch::new();
+    let (white, black) = (s.file("white.png"), s.file("black.png"));
     write_rgb8(&white, [255, 255, 255]);
     write_rgb8(&black, [0, 0, 0]);
-    let pipe = d.path().join("p.toml");
+    let pipe = s.file("p.toml");
     std::fs::write(&pipe, "[[step]]\nfilter = \"test.panic\"\n").unwrap();
-    let out = d.path().join("out");
-    let r = run(restyle(home.path(), &[&fixture_plugins()])
+    let out = s.file("out");
+    let r = run(s
+        .restyle(&[&fixture_plugins()])
         .arg("batch")
         .arg(&pipe)
         .arg(&white)
@@ -65,17 +65,17 @@ fn a_plugin_panic_fails_that_file_and_the_host_goes_on() {
 
 #[test]
 fn batch_with_curves_dir_and_saved_curves() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let input = d.path().join("car.png");
+    let s = Scratch::new();
+    let input = s.file("car.png");
     write_rgb8(&input, [128, 128, 128]);
-    let cdir = d.path().join("curves");
+    let cdir = s.file("curves");
     std::fs::create_dir(&cdir).unwrap();
     std::fs::write(cdir.join("car.curves.json"), CURVES).unwrap();
-    let pipe = d.path().join("p.toml");
+    let pipe = s.file("p.toml");
     std::fs::write(&pipe, "[[step]]\nfilter = \"overlay\"\n").unwrap();
-    let out = d.path().join("out");
-    run(restyle(home.path(), &[])
+    let out = s.file("out");
+    run(s
+        .restyle(&[])
         .arg("batch")
         .arg(&pipe)
         .arg(&input)

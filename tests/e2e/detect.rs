@@ -9,21 +9,21 @@ fn sample() -> std::path::PathBuf {
 
 #[test]
 fn detect_finds_the_wheels_and_lines_of_the_bundled_car_then_overlay_draws_them() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let (out, curves, drawn) = (
-        d.path().join("detected.png"),
-        d.path().join("detected.json"),
-        d.path().join("drawn.png"),
+        s.file("detected.png"),
+        s.file("detected.json"),
+        s.file("drawn.png"),
     );
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .args(["apply", "detect"])
         .arg(sample())
         .arg("--save-curves")
         .arg(&curves)
         .arg("-o")
         .arg(&out)
-        .arg(format!("debug={}", d.path().join("debug").display())));
+        .arg(format!("debug={}", s.file("debug").display())));
     r.expect_code(0);
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&curves).unwrap()).unwrap();
@@ -100,12 +100,13 @@ fn detect_finds_the_wheels_and_lines_of_the_bundled_car_then_overlay_draws_them(
         "5-registration.png",
         "6-curves.png",
     ] {
-        assert!(d.path().join("debug").join(f).is_file(), "{f}");
+        assert!(s.file("debug").join(f).is_file(), "{f}");
     }
     // detect leaves the pixels alone; overlay then draws the curves.
     let before = image::open(sample()).unwrap().to_rgb8();
     assert_eq!(image::open(&out).unwrap().to_rgb8(), before);
-    run(restyle(home.path(), &[])
+    run(s
+        .restyle(&[])
         .args(["apply", "overlay"])
         .arg(&out)
         .arg("--curves")
@@ -127,13 +128,8 @@ fn detect_finds_the_wheels_and_lines_of_the_bundled_car_then_overlay_draws_them(
 
 #[test]
 fn a_picture_without_a_car_gets_no_curves_and_a_warning() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (input, out, curves) = (
-        d.path().join("soft.png"),
-        d.path().join("out.png"),
-        d.path().join("c.json"),
-    );
+    let s = Scratch::new();
+    let (input, out, curves) = (s.file("soft.png"), s.file("out.png"), s.file("c.json"));
     // A soft blob on a gradient: edges, but nothing like a car.
     image::ImageBuffer::from_fn(600, 400, |x, y| {
         let d = ((x as f64 - 300.0).powi(2) + (y as f64 - 150.0).powi(2)).sqrt();
@@ -142,7 +138,8 @@ fn a_picture_without_a_car_gets_no_curves_and_a_warning() {
     })
     .save(&input)
     .unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .args(["apply", "detect"])
         .arg(&input)
         .arg("--save-curves")
@@ -163,8 +160,8 @@ fn a_picture_without_a_car_gets_no_curves_and_a_warning() {
 
 #[test]
 fn templates_lists_the_car_and_the_gas_cylinder_and_a_bad_template_is_named() {
-    let home = tempfile::tempdir().unwrap();
-    let r = run(restyle(home.path(), &[]).args(["templates", "--json"]));
+    let s = Scratch::new();
+    let r = run(s.restyle(&[]).args(["templates", "--json"]));
     r.expect_code(0);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     let ids: Vec<&str> = v["templates"]
@@ -189,7 +186,8 @@ fn templates_lists_the_car_and_the_gas_cylinder_and_a_bad_template_is_named() {
             "curves": [{"label": "top", "from": "a", "to": "b", "points": [[0, 0], [1, 0]]}]}"#,
     )
     .unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .env("RESTYLE_TEMPLATE_PATH", extra.path())
         .args(["templates"]));
     r.expect_code(0);

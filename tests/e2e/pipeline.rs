@@ -4,13 +4,12 @@ use restyle_tests::*;
 
 #[test]
 fn two_step_pipeline_runs_in_order() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let (input, curves, out, pipe) = (
-        d.path().join("in.png"),
-        d.path().join("c.json"),
-        d.path().join("out.png"),
-        d.path().join("p.toml"),
+        s.file("in.png"),
+        s.file("c.json"),
+        s.file("out.png"),
+        s.file("p.toml"),
     );
     write_rgb8(&input, [255, 255, 255]);
     std::fs::write(&curves, CURVES).unwrap();
@@ -20,7 +19,8 @@ fn two_step_pipeline_runs_in_order() {
         [[step]]\nfilter = \"acme.invert\"\namount = 1.0\n",
     )
     .unwrap();
-    run(restyle(home.path(), &[&fixture_plugins()])
+    run(s
+        .restyle(&[&fixture_plugins()])
         .arg("run")
         .arg(&pipe)
         .arg(&input)
@@ -41,20 +41,16 @@ fn two_step_pipeline_runs_in_order() {
 
 #[test]
 fn unknown_key_names_step_key_and_file_before_any_work() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (input, out, pipe) = (
-        d.path().join("in.png"),
-        d.path().join("out.png"),
-        d.path().join("bad.toml"),
-    );
+    let s = Scratch::new();
+    let (input, out, pipe) = (s.file("in.png"), s.file("out.png"), s.file("bad.toml"));
     write_rgb8(&input, [1, 1, 1]);
     std::fs::write(
         &pipe,
         "[[step]]\nfilter = \"overlay\"\n\n[[step]]\nfilter = \"overlay\"\nthickness = 2\n",
     )
     .unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .arg("run")
         .arg(&pipe)
         .arg(&input)
@@ -70,9 +66,8 @@ fn unknown_key_names_step_key_and_file_before_any_work() {
 
 #[test]
 fn wrong_type_unknown_filter_and_syntax_errors() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let (input, out) = (d.path().join("in.png"), d.path().join("out.png"));
+    let s = Scratch::new();
+    let (input, out) = (s.file("in.png"), s.file("out.png"));
     write_rgb8(&input, [1, 1, 1]);
     for (text, expect) in [
         (
@@ -90,9 +85,10 @@ fn wrong_type_unknown_filter_and_syntax_errors() {
         ("[[step]\nfilter = \"overlay\"\n", "line 1"),
         ("", "no steps"),
     ] {
-        let pipe = d.path().join("p.toml");
+        let pipe = s.file("p.toml");
         std::fs::write(&pipe, text).unwrap();
-        let r = run(restyle(home.path(), &[])
+        let r = run(s
+            .restyle(&[])
             .arg("run")
             .arg(&pipe)
             .arg(&input)

@@ -4,8 +4,8 @@ use restyle_tests::*;
 
 #[test]
 fn plugins_json_lists_overlay_with_its_parameters() {
-    let home = tempfile::tempdir().unwrap();
-    let r = run(restyle(home.path(), &[]).args(["plugins", "--json"]));
+    let s = Scratch::new();
+    let r = run(s.restyle(&[]).args(["plugins", "--json"]));
     r.expect_code(0);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     let overlay = v["plugins"]
@@ -31,14 +31,14 @@ fn plugins_json_lists_overlay_with_its_parameters() {
 
 #[test]
 fn plugin_built_for_another_abi_is_refused_by_name() {
-    let home = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(
         fixture_lib("restyle-test-old-abi"),
         dir.path().join("libold_one.so"),
     )
     .unwrap();
-    let r = run(restyle(home.path(), &[dir.path()]).arg("plugins"));
+    let r = run(s.restyle(&[dir.path()]).arg("plugins"));
     r.expect_code(0);
     assert!(r.stderr.contains("refused"), "{}", r.stderr);
     assert!(r.stderr.contains("libold_one.so"), "{}", r.stderr);
@@ -48,9 +48,9 @@ fn plugin_built_for_another_abi_is_refused_by_name() {
     assert!(r.stdout.contains("overlay"), "{}", r.stdout);
 
     // Asking for its filter says why it is not there.
-    let r =
-        run(restyle(home.path(), &[dir.path()])
-            .args(["apply", "test.old", "in.png", "-o", "out.png"]));
+    let r = run(s
+        .restyle(&[dir.path()])
+        .args(["apply", "test.old", "in.png", "-o", "out.png"]));
     assert_ne!(r.code, 0);
     assert!(
         r.stderr.contains("unknown filter \"test.old\""),
@@ -62,10 +62,10 @@ fn plugin_built_for_another_abi_is_refused_by_name() {
 
 #[test]
 fn non_plugin_library_is_skipped_with_a_warning() {
-    let home = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("libjunk.so"), b"not a shared library").unwrap();
-    let r = run(restyle(home.path(), &[dir.path()]).args(["plugins", "--json"]));
+    let r = run(s.restyle(&[dir.path()]).args(["plugins", "--json"]));
     r.expect_code(0);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     let rejected = v["rejected"].as_array().unwrap();
@@ -77,7 +77,7 @@ fn non_plugin_library_is_skipped_with_a_warning() {
             .ends_with("libjunk.so")
     );
     assert_eq!(rejected[0]["refused"], false);
-    let r = run(restyle(home.path(), &[dir.path()]).arg("plugins"));
+    let r = run(s.restyle(&[dir.path()]).arg("plugins"));
     assert!(
         r.stderr.contains("skipped") && r.stderr.contains("libjunk.so"),
         "{}",
@@ -87,7 +87,7 @@ fn non_plugin_library_is_skipped_with_a_warning() {
 
 #[test]
 fn templates_are_listed_from_the_template_path() {
-    let home = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("bottle.json"),
@@ -97,7 +97,8 @@ fn templates_are_listed_from_the_template_path() {
                         "points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]}]}"#,
     )
     .unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .env("RESTYLE_TEMPLATE_PATH", dir.path())
         .args(["templates", "--json"]));
     r.expect_code(0);

@@ -27,17 +27,17 @@ fn dark(img: &image::ImageBuffer<image::Rgba<u16>, Vec<u16>>, x: u32, y: u32) ->
 
 #[test]
 fn apply_warp_moves_the_line_onto_its_target() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let (input, curves, out, saved) = (
-        d.path().join("in.png"),
-        d.path().join("c.json"),
-        d.path().join("out.png"),
-        d.path().join("out.json"),
+        s.file("in.png"),
+        s.file("c.json"),
+        s.file("out.png"),
+        s.file("out.json"),
     );
     write_line_image(&input);
     std::fs::write(&curves, LINE).unwrap();
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .args(["apply", "warp"])
         .arg(&input)
         .arg("--curves")
@@ -65,13 +65,12 @@ fn apply_warp_moves_the_line_onto_its_target() {
 
 #[test]
 fn pipeline_overlay_then_warp() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
+    let s = Scratch::new();
     let (input, curves, out, pipe) = (
-        d.path().join("in.png"),
-        d.path().join("c.json"),
-        d.path().join("out.png"),
-        d.path().join("p.toml"),
+        s.file("in.png"),
+        s.file("c.json"),
+        s.file("out.png"),
+        s.file("p.toml"),
     );
     write_line_image(&input);
     std::fs::write(&curves, LINE).unwrap();
@@ -81,7 +80,8 @@ fn pipeline_overlay_then_warp() {
          [[step]]\nfilter = \"warp\"\nsmoothness = \"biharmonic\"\ninterpolation = \"bicubic\"\n",
     )
     .unwrap();
-    run(restyle(home.path(), &[])
+    run(s
+        .restyle(&[])
         .arg("run")
         .arg(&pipe)
         .arg(&input)
@@ -99,15 +99,15 @@ fn pipeline_overlay_then_warp() {
 
 #[test]
 fn bad_warp_parameter_lists_the_choices() {
-    let home = tempfile::tempdir().unwrap();
-    let d = tempfile::tempdir().unwrap();
-    let input = d.path().join("in.png");
+    let s = Scratch::new();
+    let input = s.file("in.png");
     write_line_image(&input);
-    let r = run(restyle(home.path(), &[])
+    let r = run(s
+        .restyle(&[])
         .args(["apply", "warp"])
         .arg(&input)
         .arg("-o")
-        .arg(d.path().join("o.png"))
+        .arg(s.file("o.png"))
         .arg("solver=fast"));
     assert_eq!(r.code, 2);
     assert!(

@@ -92,6 +92,50 @@ pub fn restyle(home: &Path, plugin_path: &[&Path]) -> Command {
     c
 }
 
+/// A test's two fresh temp folders: the user data folder `restyle` runs
+/// with (so plugins a developer installed never leak in) and a work folder
+/// for the test's files. Both go when it drops.
+pub struct Scratch {
+    home: tempfile::TempDir,
+    work: tempfile::TempDir,
+}
+
+impl Scratch {
+    /// Two new folders.
+    pub fn new() -> Self {
+        Self {
+            home: tempfile::tempdir().unwrap(),
+            work: tempfile::tempdir().unwrap(),
+        }
+    }
+
+    /// The user data folder.
+    pub fn home(&self) -> &Path {
+        self.home.path()
+    }
+
+    /// The work folder.
+    pub fn dir(&self) -> &Path {
+        self.work.path()
+    }
+
+    /// `name` in the work folder.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.work.path().join(name)
+    }
+
+    /// [`restyle`] with this user data folder.
+    pub fn restyle(&self, plugin_path: &[&Path]) -> Command {
+        restyle(self.home(), plugin_path)
+    }
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Run a command to completion.
 pub fn run(cmd: &mut Command) -> Run {
     let out = cmd.output().expect("restyle runs");
