@@ -5,6 +5,8 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use clap::{ArgAction, CommandFactory, Parser, Subcommand};
@@ -125,7 +127,13 @@ fn load_registry(v: Verbosity) -> Registry {
     reg
 }
 
-fn run_single(plan: &Plan, reg: &Registry, files: JobFiles, v: Verbosity) -> Result<()> {
+fn run_single(
+    plan: &Plan,
+    reg: &Registry,
+    files: JobFiles,
+    v: Verbosity,
+    cancel: &Arc<AtomicBool>,
+) -> Result<()> {
     // A progress bar for the filter's own progress, only on a terminal.
     let bar = if std::io::stderr().is_terminal() && v > Verbosity::Quiet {
         let b = ProgressBar::new(1000);
@@ -141,7 +149,9 @@ fn run_single(plan: &Plan, reg: &Registry, files: JobFiles, v: Verbosity) -> Res
     let make = |label: &str| {
         bar.set_position(0);
         bar.set_message(label.to_owned());
-        Services::new(label, v).with_bar(bar.clone())
+        Services::new(label, v)
+            .with_bar(bar.clone())
+            .with_cancel(cancel.clone())
     };
     let out = run_job(plan, reg, &files, v, &make);
     bar.finish_and_clear();
@@ -158,7 +168,7 @@ fn run_single(plan: &Plan, reg: &Registry, files: JobFiles, v: Verbosity) -> Res
     Ok(())
 }
 
-fn dispatch(cli: Cli) -> Result<i32> {
+fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
     let v = verbosity(&cli);
     match cli.command {
         Command::Plugins { json } => {
@@ -238,7 +248,7 @@ fn dispatch(cli: Cli) -> Result<i32> {
                 curves,
                 save_curves,
             };
-            run_single(&plan, &reg, files, v)?;
+            run_single(&plan, &reg, files, v, cancel)?;
             Ok(0)
         }
         Command::Run {
@@ -256,7 +266,7 @@ fn dispatch(cli: Cli) -> Result<i32> {
                 curves,
                 save_curves,
             };
-            run_single(&plan, &reg, files, v)?;
+            run_single(&plan, &reg, files, v, cancel)?;
             Ok(0)
         }
         Command::Batch {
@@ -275,25 +285,61 @@ fn dispatch(cli: Cli) -> Result<i32> {
                 save_curves,
                 jobs,
                 verbosity: v,
+                cancel: cancel.clone(),
             };
             let report = run_batch(&plan, &reg, &inputs, &opts)?;
+            let stopped = Error::Cancelled.to_string();
+            let (not_written, failed): (Vec<_>, Vec<_>) =
+                report.failed.iter().partition(|(_, e)| *e == stopped);
             if v > Verbosity::Quiet || !report.failed.is_empty() {
                 eprintln!(
-                    "restyle: batch: {} done, {} failed",
+                    "restyle: batch: {} done, {} failed{}",
                     report.done.len(),
-                    report.failed.len()
+                    failed.len(),
+                    if not_written.is_empty() {
+                        String::new()
+                    } else {
+                        format!(", {} not written (cancelled)", not_written.len())
+                    }
                 );
             }
-            for (p, e) in &report.failed {
+            for (p, e) in &failed {
                 eprintln!("restyle:   {}: {e}", p.display());
             }
-            Ok(if report.failed.is_empty() { 0 } else { 1 })
+            Ok(if !not_written.is_empty() {
+                CANCELLED
+            } else if failed.is_empty() {
+                0
+            } else {
+                1
+            })
         }
     }
 }
 
+/// Exit status after Ctrl-C (128 + SIGINT, as shells report it).
+const CANCELLED: i32 = 130;
+
+/// The first Ctrl-C asks the running filters to stop (they do between
+/// stages, and nothing half-done is written); a second one quits at once.
+fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    // Without a handler (another one installed, no signals here) Ctrl-C
+    // keeps its default: the process ends, and atomic writes still leave
+    // no partial output.
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(CANCELLED);
+        }
+        eprintln!("restyle: stopping after the current stage (Ctrl-C again to quit now)");
+    });
+    cancel
+}
+
 /// Parse the process's arguments, run, and return the exit status.
 pub fn main() -> i32 {
+    let cancel = stop_on_ctrl_c();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -302,12 +348,13 @@ pub fn main() -> i32 {
             return code;
         }
     };
-    match dispatch(cli) {
+    match dispatch(cli, &cancel) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("restyle: error: {e}");
             match e {
                 Error::Usage(_) | Error::Param(_) => 2,
+                Error::Cancelled => CANCELLED,
                 _ => 1,
             }
         }

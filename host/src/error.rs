@@ -65,6 +65,9 @@ pub enum Error {
     /// A request that cannot be honoured as given.
     #[error("{0}")]
     Usage(String),
+    /// The user asked to stop (Ctrl-C); nothing was written for this file.
+    #[error("cancelled: nothing written")]
+    Cancelled,
 }
 
 impl Error {

@@ -2,6 +2,8 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -97,6 +99,9 @@ pub struct BatchOptions {
     pub jobs: usize,
     /// What to print.
     pub verbosity: Verbosity,
+    /// Set to stop: running filters are asked to stop, files not started
+    /// are skipped.
+    pub cancel: Arc<AtomicBool>,
 }
 
 /// What a batch did.
@@ -192,14 +197,20 @@ pub fn run_batch(
         .build()
         .map_err(|e| Error::Usage(format!("cannot start worker threads: {e}")))?;
     let verbosity = opts.verbosity;
+    let cancel = &opts.cancel;
     let results: Vec<(PathBuf, std::result::Result<(), String>)> = pool.install(|| {
         inputs
             .par_iter()
             .map(|input| {
+                if cancel.load(Ordering::Relaxed) {
+                    return (input.clone(), Err(Error::Cancelled.to_string()));
+                }
                 let files = batch_files(input, opts);
                 let bar_for_logs = bar.clone();
                 let make = move |label: &str| {
-                    Services::new(label, verbosity).with_message_bar(bar_for_logs.clone())
+                    Services::new(label, verbosity)
+                        .with_message_bar(bar_for_logs.clone())
+                        .with_cancel(cancel.clone())
                 };
                 // A bug in the host must not end the other files either.
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -210,7 +221,10 @@ pub fn run_batch(
                     Ok(Err(e)) => Err(e.to_string()),
                     Err(_) => Err("internal error (panic) while processing".to_owned()),
                 };
-                if let Err(e) = &r {
+                // Files stopped on request are summed up at the end.
+                if let Err(e) = &r
+                    && !cancel.load(Ordering::Relaxed)
+                {
                     bar.suspend(|| eprintln!("restyle: failed: {}: {e}", input.display()));
                 }
                 bar.inc(1);

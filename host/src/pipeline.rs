@@ -149,9 +149,15 @@ impl Plan {
                 format!("{label}: {}", step.filter)
             };
             let services = make_services(&tag);
+            if services.is_cancelled() {
+                return Err(Error::Cancelled);
+            }
             doc = registry
                 .apply(&step.filter, doc, &step.params, &services)
                 .map_err(|e| match e {
+                    // A filter stopped on request fails with whatever it
+                    // says; the user asked, so say that.
+                    _ if services.is_cancelled() => Error::Cancelled,
                     Error::Filter {
                         filter,
                         plugin,

@@ -77,6 +77,11 @@ impl Services {
         self
     }
 
+    /// Whether the user asked to stop.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
     /// Print a line at a log level, keeping any progress bar intact.
     pub fn print(&self, level: u8, message: &str) {
         if !self.verbosity.allows(level) {
@@ -107,7 +112,7 @@ impl HostApi for Services {
     }
 
     fn cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
+        self.is_cancelled()
     }
 
     fn log(&self, level: u8, message: RStr<'_>) {

@@ -1,10 +1,14 @@
-//! Test fixture: a plugin whose filter panics, to prove the host survives.
+//! Test fixture: a plugin whose filter panics, to prove the host survives,
+//! and one that waits, to prove the host can stop it.
 //!
 //! `test.panic` panics when the image's first sample is at full scale (a
 //! white top-left pixel) or when `always=true`; otherwise it returns the
-//! document unchanged.
+//! document unchanged. `test.wait` returns it unchanged after `seconds`,
+//! or fails as cancelled as soon as the host asks it to stop.
 
-use restyle_sdk::{Document, Error, FilterDescriptor, Host, ParamSpec, Params, Pixels, Plugin};
+use restyle_sdk::{
+    Document, Error, FilterDescriptor, Host, Level, ParamSpec, Params, Pixels, Plugin,
+};
 
 /// The fixture plugin.
 #[derive(Default)]
@@ -19,16 +23,32 @@ impl Plugin for Panicky {
                 "Panics when the top-left sample is at full scale (test fixture).",
             )
             .param(ParamSpec::bool("always", "Always panic", false)),
+            FilterDescriptor::new(
+                "test.wait",
+                "Wait",
+                "Waits, checking for cancellation every 10 ms (test fixture).",
+            )
+            .param(ParamSpec::float("seconds", "How long", 30.0, 0.0, 600.0)),
         ]
     }
 
     fn apply(
         &self,
-        _filter: &str,
+        filter: &str,
         doc: Document,
         params: &Params,
-        _host: &Host<'_>,
+        host: &Host<'_>,
     ) -> Result<Document, Error> {
+        if filter == "test.wait" {
+            host.log(Level::Info, "waiting");
+            let until = std::time::Instant::now()
+                + std::time::Duration::from_secs_f64(params.f64("seconds").unwrap_or(30.0));
+            while std::time::Instant::now() < until {
+                host.check_cancelled()?;
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            return Ok(doc);
+        }
         let white = match doc.image.pixels() {
             Pixels::U8(v) => v.first() == Some(&u8::MAX),
             Pixels::U16(v) => v.first() == Some(&u16::MAX),
