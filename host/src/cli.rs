@@ -288,25 +288,23 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
                 cancel: cancel.clone(),
             };
             let report = run_batch(&plan, &reg, &inputs, &opts)?;
-            let stopped = Error::Cancelled.to_string();
-            let (not_written, failed): (Vec<_>, Vec<_>) =
-                report.failed.iter().partition(|(_, e)| *e == stopped);
-            if v > Verbosity::Quiet || !report.failed.is_empty() {
+            let (failed, cancelled) = (&report.failed, &report.cancelled);
+            if v > Verbosity::Quiet || !failed.is_empty() || !cancelled.is_empty() {
                 eprintln!(
                     "restyle: batch: {} done, {} failed{}",
                     report.done.len(),
                     failed.len(),
-                    if not_written.is_empty() {
+                    if cancelled.is_empty() {
                         String::new()
                     } else {
-                        format!(", {} not written (cancelled)", not_written.len())
+                        format!(", {} not written (cancelled)", cancelled.len())
                     }
                 );
             }
-            for (p, e) in &failed {
+            for (p, e) in failed {
                 eprintln!("restyle:   {}: {e}", p.display());
             }
-            Ok(if !not_written.is_empty() {
+            Ok(if !cancelled.is_empty() {
                 CANCELLED
             } else if failed.is_empty() {
                 0

@@ -111,6 +111,15 @@ pub struct BatchReport {
     pub done: Vec<PathBuf>,
     /// Inputs that failed, with the reason.
     pub failed: Vec<(PathBuf, String)>,
+    /// Inputs not written because the user asked to stop.
+    pub cancelled: Vec<PathBuf>,
+}
+
+/// What became of one file of a batch.
+enum Outcome {
+    Done,
+    Failed(String),
+    Cancelled,
 }
 
 /// Expand folders into the images they hold (sorted, not recursive).
@@ -198,12 +207,12 @@ pub fn run_batch(
         .map_err(|e| Error::Usage(format!("cannot start worker threads: {e}")))?;
     let verbosity = opts.verbosity;
     let cancel = &opts.cancel;
-    let results: Vec<(PathBuf, std::result::Result<(), String>)> = pool.install(|| {
+    let results: Vec<(PathBuf, Outcome)> = pool.install(|| {
         inputs
             .par_iter()
             .map(|input| {
                 if cancel.load(Ordering::Relaxed) {
-                    return (input.clone(), Err(Error::Cancelled.to_string()));
+                    return (input.clone(), Outcome::Cancelled);
                 }
                 let files = batch_files(input, opts);
                 let bar_for_logs = bar.clone();
@@ -217,14 +226,13 @@ pub fn run_batch(
                     run_job(plan, registry, &files, verbosity, &make)
                 }));
                 let r = match r {
-                    Ok(Ok(_)) => Ok(()),
-                    Ok(Err(e)) => Err(e.to_string()),
-                    Err(_) => Err("internal error (panic) while processing".to_owned()),
+                    Ok(Ok(_)) => Outcome::Done,
+                    Ok(Err(Error::Cancelled)) => Outcome::Cancelled,
+                    Ok(Err(e)) => Outcome::Failed(e.to_string()),
+                    Err(_) => Outcome::Failed("internal error (panic) while processing".to_owned()),
                 };
                 // Files stopped on request are summed up at the end.
-                if let Err(e) = &r
-                    && !cancel.load(Ordering::Relaxed)
-                {
+                if let Outcome::Failed(e) = &r {
                     bar.suspend(|| eprintln!("restyle: failed: {}: {e}", input.display()));
                 }
                 bar.inc(1);
@@ -236,8 +244,9 @@ pub fn run_batch(
     let mut report = BatchReport::default();
     for (p, r) in results {
         match r {
-            Ok(()) => report.done.push(p),
-            Err(e) => report.failed.push((p, e)),
+            Outcome::Done => report.done.push(p),
+            Outcome::Failed(e) => report.failed.push((p, e)),
+            Outcome::Cancelled => report.cancelled.push(p),
         }
     }
     Ok(report)

@@ -3,13 +3,14 @@
 #![cfg(unix)]
 
 use std::io::{BufRead, BufReader, Read};
-use std::process::{Child, Stdio};
+use std::process::{Command, Stdio};
 
 use restyle_tests::*;
 
-/// Wait until the running `test.wait` says so on stderr (`-v`), send
-/// SIGINT, and collect the exit code and all of stderr.
-fn interrupt_when_waiting(mut child: Child) -> (i32, String) {
+/// Start `cmd` (a `-v` run of `test.wait`), wait until the filter says
+/// it is waiting, send SIGINT, and collect the exit code and all of stderr.
+fn interrupt_when_waiting(cmd: &mut Command) -> (i32, String) {
+    let mut child = cmd.stderr(Stdio::piped()).spawn().unwrap();
     let mut err = BufReader::new(child.stderr.take().unwrap());
     let mut seen = String::new();
     let mut line = String::new();
@@ -21,7 +22,7 @@ fn interrupt_when_waiting(mut child: Child) -> (i32, String) {
         line.clear();
     }
     assert!(seen.contains("waiting"), "the filter never started: {seen}");
-    let kill = std::process::Command::new("kill")
+    let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
@@ -36,17 +37,14 @@ fn ctrl_c_stops_a_filter_and_writes_nothing() {
     let s = Scratch::new();
     let (input, out) = (s.file("in.png"), s.file("out.png"));
     write_rgb8(&input, [10, 20, 30]);
-    let child = s
-        .restyle(&[&fixture_plugins()])
-        .args(["-v", "apply", "test.wait"])
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .arg("seconds=300")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let (code, stderr) = interrupt_when_waiting(child);
+    let (code, stderr) = interrupt_when_waiting(
+        s.restyle(&[&fixture_plugins()])
+            .args(["-v", "apply", "test.wait"])
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .arg("seconds=300"),
+    );
     assert_eq!(code, 130, "{stderr}");
     assert!(
         stderr.contains("stopping after the current stage"),
@@ -67,18 +65,15 @@ fn ctrl_c_in_a_batch_skips_the_files_not_started() {
     let pipe = s.file("p.toml");
     std::fs::write(&pipe, "[[step]]\nfilter = \"test.wait\"\nseconds = 300\n").unwrap();
     let out = s.file("out");
-    let child = s
-        .restyle(&[&fixture_plugins()])
-        .args(["-v", "batch"])
-        .arg(&pipe)
-        .arg(&inputs)
-        .arg("-o")
-        .arg(&out)
-        .args(["--jobs", "1"])
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let (code, stderr) = interrupt_when_waiting(child);
+    let (code, stderr) = interrupt_when_waiting(
+        s.restyle(&[&fixture_plugins()])
+            .args(["-v", "batch"])
+            .arg(&pipe)
+            .arg(&inputs)
+            .arg("-o")
+            .arg(&out)
+            .args(["--jobs", "1"]),
+    );
     assert_eq!(code, 130, "{stderr}");
     assert!(
         stderr.contains("0 done, 0 failed, 3 not written (cancelled)"),

@@ -196,6 +196,11 @@ pub fn detect_any(
     detect_working(&work, templates, opts, host, clock)
 }
 
+/// Whether the template anchors on wheels.
+fn wheeled(t: &Template) -> bool {
+    matches!(t.anchor, Anchor::Wheels { .. })
+}
+
 /// The stages every template shares.
 struct Shared<'a> {
     work: &'a raster::Working,
@@ -218,9 +223,7 @@ fn detect_working(
     clock: Clock,
 ) -> Detection {
     let dark = opts.edges.log_epsilon.is_none()
-        && templates
-            .iter()
-            .all(|t| matches!(t.anchor, Anchor::Wheels { .. }))
+        && templates.iter().all(wheeled)
         && mean_brightness(&work.rgb) < DARK;
     if !dark {
         return detect_pass(work, templates, opts, host, clock);
@@ -281,7 +284,6 @@ fn detect_pass(
     clock.lap("quadrics");
 
     host.progress(0.4, "anchoring");
-    let wheeled = |t: &Template| matches!(t.anchor, Anchor::Wheels { .. });
     let cands = if templates.iter().any(wheeled) {
         hough::circles(&edges, 0.02 * w, 0.15 * w, 40)
     } else {
@@ -586,8 +588,9 @@ fn finish(
         }
         _ => Vec::new(),
     };
+    let outlines: Vec<Vec<[f64; 2]>> = template.curves.iter().map(outline).collect();
     for (name, p) in &template.keypoints {
-        let extreme = template.curves.iter().enumerate().find_map(|(ci, c)| {
+        let extreme = outlines.iter().enumerate().find_map(|(ci, c)| {
             let d = extreme_direction(c, *p)?;
             let t = found_curve(ci)?;
             let (u, v) = (best.frame.u, best.frame.v);
@@ -663,13 +666,8 @@ fn finish(
 /// along it; at such a tip the error is along. (Extremes across the length
 /// — a roof top, an arch top — were tried too and measured worse than
 /// snapping: flat roofs and wiggly traced arches move their extreme.)
-fn extreme_direction(c: &restyle_sdk::template::TemplateCurve, p: [f64; 2]) -> Option<[f64; 2]> {
-    let pts: Vec<[f64; 2]> = c
-        .chain()
-        .sample_by_arc_step(0.002)
-        .iter()
-        .map(|s| [s.point.x, s.point.y])
-        .collect();
+/// `pts` is the curve's [`outline`].
+fn extreme_direction(pts: &[[f64; 2]], p: [f64; 2]) -> Option<[f64; 2]> {
     let (first, last) = (*pts.first()?, *pts.last()?);
     if pts
         .iter()
@@ -688,6 +686,16 @@ fn extreme_direction(c: &restyle_sdk::template::TemplateCurve, p: [f64; 2]) -> O
         // At the extreme, and the extreme a bulge, not an end.
         along(p) >= top - 0.005 && along(first) < top - 0.01 && along(last) < top - 0.01
     })
+}
+
+/// A template curve as points 0.002 (of the wheelbase) apart, template
+/// frame.
+fn outline(c: &restyle_sdk::template::TemplateCurve) -> Vec<[f64; 2]> {
+    c.chain()
+        .sample_by_arc_step(0.002)
+        .iter()
+        .map(|s| [s.point.x, s.point.y])
+        .collect()
 }
 
 enum AnchorFound {
@@ -1174,7 +1182,7 @@ mod tests {
             let p = t.keypoint(k).unwrap();
             t.curves
                 .iter()
-                .find_map(|c| extreme_direction(c, [p.x, p.y]))
+                .find_map(|c| extreme_direction(&outline(c), [p.x, p.y]))
         };
         assert_eq!(dir("front_tip"), Some([-1.0, 0.0]));
         assert_eq!(dir("rear_tip"), Some([1.0, 0.0]));

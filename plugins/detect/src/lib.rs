@@ -89,7 +89,8 @@ pub fn load_templates(spec: &str) -> Result<(Vec<Template>, Vec<String>), String
     for item in spec.split(',').map(str::trim).filter(|i| !i.is_empty()) {
         let found = match load_template(item) {
             Ok(t) => vec![t],
-            Err(e) if item.ends_with(".json") || item.contains('.') => return Err(e),
+            // Ids are reverse-DNS and paths end in `.json`: not kinds.
+            Err(e) if item.contains('.') => return Err(e),
             Err(e) => {
                 let (on_path, skipped) = restyle_sdk::paths::templates_of_kind(item);
                 notes.extend(skipped);

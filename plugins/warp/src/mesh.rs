@@ -3,6 +3,8 @@
 //! an x (y) value, so near-vertical (near-horizontal) curves run along grid
 //! lines instead of across cells.
 
+use restyle_sdk::Point;
+
 /// Grid lines: node (i, j) is at (xs\[i\], ys\[j\]); both include 0, the
 /// image size and the outermost pixel centres (0.5 and size − 0.5), so the
 /// border — two lines on each side — is made of nodes.
@@ -94,6 +96,19 @@ impl Grid {
             xs: lines(width, r, extra_x, gap, false),
             ys: lines(height, r, extra_y, gap, false),
         }
+    }
+
+    /// [`Grid::centred`] with the extra lines the paper adds where curve
+    /// points crowd ([`crowded`]): the mesh every Restyle solve runs on,
+    /// for constraints at `points`.
+    pub fn around(width: f64, height: f64, r: f64, points: &[Point]) -> Self {
+        Self::centred(
+            width,
+            height,
+            r,
+            &crowded(points.iter().map(|p| p.x), 1.0),
+            &crowded(points.iter().map(|p| p.y), 1.0),
+        )
     }
 
     /// Every line through pixel centres (0.5 + round(k·r), extra lines snapped to

@@ -14,7 +14,7 @@ use restyle_sdk::Curve;
 use restyle_sdk::geometry::{ArcSample, BezierChain, Point};
 
 use crate::correspondence::at_fraction;
-use crate::mesh::{Grid, crowded};
+use crate::mesh::Grid;
 use crate::solve::{NodeMap, Smoothness, System};
 
 struct Track {
@@ -71,17 +71,12 @@ impl ForwardMap {
                 rest: pos,
             });
         }
-        let grid = Grid::centred(
-            width,
-            height,
-            mesh_step,
-            &crowded(positions.iter().map(|p| p.x), 1.0),
-            &crowded(positions.iter().map(|p| p.y), 1.0),
-        );
+        let grid = Grid::around(width, height, mesh_step, &positions);
         // The drag loop re-solves in single precision without refinement
-        // (0.04–0.5 px from the double-precision map on the benchmark
-        // scenes): this map is for display; the final render solves the
-        // inverse map to double precision.
+        // (0.05–0.47 px from the refined map on the benchmark scenes,
+        // `warp-bench resolve`): this map is for display; the final render
+        // solves the inverse map to double precision. The harmonic factor
+        // is single already; the bi-Laplacian's gets a single copy.
         let mut system = System::factor(grid, &positions, smoothness)?;
         system.keep_single();
         Ok(Self { system, tracks })

@@ -7,7 +7,7 @@ use restyle_sdk::{Curve, Document, Error, Host, Params};
 use serde_json::json;
 
 use crate::correspondence::{Pair, arc_pairs, paper_pairs};
-use crate::mesh::{Grid, crowded};
+use crate::mesh::Grid;
 use crate::resample::{Interpolation, count_folds, warp_image};
 use crate::solve::{NodeMap, Smoothness, System};
 
@@ -251,10 +251,8 @@ pub fn inverse_map(
     match opts.solver {
         Solver::Paper => crate::paper::paper_map(width, height, step, pairs),
         Solver::Restyle => {
-            let extra_x = crowded(pairs.iter().map(|p| p.target.x), 1.0);
-            let extra_y = crowded(pairs.iter().map(|p| p.target.y), 1.0);
-            let grid = Grid::centred(width, height, step, &extra_x, &extra_y);
             let positions: Vec<Point> = pairs.iter().map(|p| p.target).collect();
+            let grid = Grid::around(width, height, step, &positions);
             let values: Vec<Point> = pairs.iter().map(|p| p.source).collect();
             Ok(System::factor(grid, &positions, opts.smoothness)?.solve(&values))
         }
