@@ -229,7 +229,8 @@ fn resolve(scene_name: &str) -> Value {
     let positions: Vec<Point> = pairs.iter().map(|p| p.source).collect();
     let (w, h) = (s.width as f64, s.height as f64);
     let step = opts.step_for(w, h).expect("default step");
-    let grid = restyle_warp::mesh::Grid::centred(w, h, step, &[], &[]);
+    // The preview's mesh: with the extra lines where curve points crowd.
+    let grid = restyle_warp::mesh::Grid::around(w, h, step, &positions);
     // The preview's path: factor (in single precision for the harmonic
     // map), solve in single precision without refinement; the refined
     // (double-precision) re-solve for comparison.
