@@ -801,7 +801,8 @@ fn tyre_radii(edges: &Edges, c: Circle) -> Vec<usize> {
             // ripples the profile from pixel to pixel, a tyre's edge
             // stands out. With the pair rule of `tyres_of`, ±1 px took
             // the orchard photo's rear tyre at 96 px for 82, ±2 to ±4 px
-            // all give 87 (without the rule: 101).
+            // all give 87 (without the rule: 101) — trials with the window
+            // changed; `RESTYLE_DETECT_TRACE=1` prints the candidates.
             v >= (0.3 * best).max(0.25)
                 && (1..=3).all(|k| v >= support(rho + k) && v >= support(rho.saturating_sub(k)))
         })

@@ -643,8 +643,8 @@ impl System {
     /// things move rather than with where they are (a throwaway trial
     /// solving the positions themselves in single precision was 1.2 px off
     /// on the benchmark scene). Measured from the refined map (`warp-bench
-    /// resolve`): 0.05 px on the benchmark's moderate edit, 0.14 px on the
-    /// ×3 edit, 0.47 px at 24 MP where everything moves 4× as far — fine
+    /// resolve`): 0.022 px on the benchmark's moderate edit, 0.055 px on
+    /// the ×3 edit, 0.28 px at 24 MP where everything moves 4× as far — fine
     /// for display, not for the final render, which uses [`System::solve`].
     pub fn solve_single(&self, values: &[Point]) -> NodeMap {
         let single = match &self.factor {
