@@ -13,7 +13,8 @@
 //!    with extra lines where curve points crowd.
 //! 3. [`solve`] finds the inverse map F: output → source at the grid nodes:
 //!    smooth (harmonic or bi-Laplacian) and passing through every pair, by
-//!    sparse Cholesky. [`paper`] is the paper's own scheme (node-snapped
+//!    sparse Cholesky; [`backsolve`] is its single-precision triangular
+//!    solve. [`paper`] is the paper's own scheme (node-snapped
 //!    constraints, banded LU), kept as the reference.
 //! 4. [`resample`] evaluates F per pixel and reads the source image there,
 //!    and counts fold-overs.
@@ -24,6 +25,7 @@
 //! [`scene`] holds the synthetic scenes and metrics the tests and the
 //! benchmark (`cargo run --release -p restyle-warp --bin warp-bench`) share.
 
+pub mod backsolve;
 pub mod correspondence;
 pub mod mesh;
 pub mod paper;

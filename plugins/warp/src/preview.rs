@@ -73,7 +73,7 @@ impl ForwardMap {
         }
         let grid = Grid::around(width, height, mesh_step, &positions);
         // The drag loop re-solves in single precision without refinement
-        // (0.02–0.28 px from the refined map on the benchmark scenes,
+        // (0.02–0.20 px from the refined map on the benchmark scenes,
         // `warp-bench resolve`): this map is for display; the final render
         // solves the inverse map to double precision. The harmonic factor
         // is single already; the bi-Laplacian's gets a single copy.

@@ -16,6 +16,8 @@
 //! preview's [`System::solve_single`] skips the refinement. The
 //! bi-Laplacian, whose condition number is the harmonic one squared,
 //! converges too slowly that way and is factored in double precision.
+//! Single-precision solves with a supernodal factor (every mesh but the
+//! smallest) go through [`crate::backsolve`], faer's own solve otherwise.
 //!
 //! The border nodes are fixed to the identity (the image border stays put).
 
@@ -29,6 +31,7 @@ use faer::traits::ComplexField;
 use faer::{Conj, Mat, MatMut, Par, Side};
 use restyle_sdk::Point;
 
+use crate::backsolve::Backsolve;
 use crate::mesh::Grid;
 
 /// Which energy the free nodes minimise.
@@ -79,6 +82,8 @@ pub struct System {
     /// Node → unknown index, `None` on the border.
     unknown: Vec<Option<u32>>,
     symbolic: SymbolicCholesky<usize>,
+    /// The single-precision solve for a supernodal factor.
+    backsolve: Option<Backsolve>,
     factor: Factor,
     /// The matrix's lower triangle, for refinement residuals.
     lower: SparseColMat<usize, f64>,
@@ -506,10 +511,12 @@ impl System {
                 (t_numeric - t_symbolic).as_secs_f64() * 1e3
             );
         }
+        let backsolve = Backsolve::new(&symbolic);
         Ok(Self {
             grid,
             unknown,
             symbolic,
+            backsolve,
             factor,
             lower: mat,
             rows,
@@ -586,7 +593,7 @@ impl System {
             let mut last = f64::INFINITY;
             for _ in 0..MAX_REFINE {
                 let mut d: Vec<f32> = r.iter().map(|&v| v as f32).collect();
-                solve_in_place(&self.symbolic, f, &mut d);
+                self.solve_f32(f, &mut d);
                 let mut size = 0.0f64;
                 for (x, d) in x.iter_mut().zip(&d) {
                     *x += *d as f64;
@@ -643,22 +650,40 @@ impl System {
     /// things move rather than with where they are (a throwaway trial
     /// solving the positions themselves in single precision was 1.2 px off
     /// on the benchmark scene). Measured from the refined map (`warp-bench
-    /// resolve`): 0.022 px on the benchmark's moderate edit, 0.055 px on
-    /// the ×3 edit, 0.28 px at 24 MP where everything moves 4× as far — fine
+    /// resolve`): 0.020 px on the benchmark's moderate edit, 0.043 px on
+    /// the ×3 edit, 0.20 px at 24 MP where everything moves 4× as far — fine
     /// for display, not for the final render, which uses [`System::solve`].
+    /// The two columns (x and y) are solved on two cores.
     pub fn solve_single(&self, values: &[Point]) -> NodeMap {
         let single = match &self.factor {
             Factor::Single(f) | Factor::Double(_, Some(f)) => f,
             Factor::Double(_, None) => return self.solve(values),
         };
+        // Summed in double precision: the constraint terms nearly cancel
+        // the base's (both scale with the weight and the image size).
         let rhs = self.with_constraints(self.base_rhs_displacement.clone(), values);
-        let mut d = Mat::<f32>::from_fn(rhs.nrows(), 2, |i, j| rhs[(i, j)] as f32);
-        let (cx, cy) = d.as_mut().split_at_col_mut(1);
+        let mut x: Vec<f32> = rhs.col(0).iter().map(|&v| v as f32).collect();
+        let mut y: Vec<f32> = rhs.col(1).iter().map(|&v| v as f32).collect();
         rayon::join(
-            || solve_mat(&self.symbolic, single, cx),
-            || solve_mat(&self.symbolic, single, cy),
+            || self.solve_f32(single, &mut x),
+            || self.solve_f32(single, &mut y),
         );
-        self.displaced(Mat::from_fn(d.nrows(), 2, |i, j| d[(i, j)] as f64))
+        let mut map = NodeMap::identity(self.grid.clone());
+        for (value, u) in map.values.iter_mut().zip(&self.unknown) {
+            if let Some(u) = u {
+                value.x += x[*u as usize] as f64;
+                value.y += y[*u as usize] as f64;
+            }
+        }
+        map
+    }
+
+    /// `K d = b` in place on a single-precision factor.
+    fn solve_f32(&self, f: &[f32], b: &mut [f32]) {
+        match &self.backsolve {
+            Some(plan) => plan.solve(f, b),
+            None => solve_in_place(&self.symbolic, f, b),
+        }
     }
 }
 
@@ -835,6 +860,31 @@ mod tests {
         let w = worst(&fast, &exact);
         assert!(w < 0.01, "{w}");
         assert!(w > 0.0, "really single precision");
+    }
+
+    #[test]
+    fn supernodal_factors_are_solved_by_the_written_out_backsolve() {
+        // A mesh big enough for faer to choose a supernodal factor: both
+        // single-precision paths (the refinement's and the preview's) then
+        // go through `Backsolve`, and agree with a double factor.
+        let grid = Grid::new(800.0, 600.0, 4.0, &[], &[]);
+        let pos: Vec<Point> = (0..300)
+            .map(|k| Point::new(40.3 + k as f64 * 1.3, 150.2 + 0.1 * k as f64))
+            .collect();
+        let vals: Vec<Point> = pos.iter().map(|p| *p + Point::new(4.0, -9.0)).collect();
+        let sys = System::factor(grid.clone(), &pos, Smoothness::Harmonic).unwrap();
+        assert!(sys.backsolve.is_some(), "supernodal factor");
+        let double = System::factor_with(grid, &pos, Smoothness::Harmonic, Precision::Double)
+            .unwrap()
+            .solve(&vals);
+        let refined = sys.solve(&vals);
+        assert!(
+            worst(&refined, &double) < 1e-4,
+            "{}",
+            worst(&refined, &double)
+        );
+        let fast = sys.solve_single(&vals);
+        assert!(worst(&fast, &double) < 0.01, "{}", worst(&fast, &double));
     }
 
     #[test]
