@@ -36,6 +36,15 @@ pub const DARK: f32 = 0.3;
 /// sketch's strokes are short.
 pub const TEXTURE_PIECE: f64 = 0.1;
 
+/// Pieces of different chains whose ends are at most this far apart (px at
+/// the working width) may be linked into one ([`quadric::link`]).
+pub const LINK_GAP: f64 = 6.0;
+/// … if they continue each other's direction within this angle (radians,
+/// about 30°). On the evaluation set (docs/benchmarks.md) gaps of 4–10 px
+/// and angles of 0.5–0.7 rad gave about the same lines; 0.3 rad linked too
+/// little to mend the orchard photo's roof.
+pub const LINK_TURN: f64 = 0.5;
+
 fn mean_brightness(rgb: &raster::Rgbf) -> f32 {
     let n = (rgb.width() as usize * rgb.height() as usize).max(1) as f32;
     rgb.pixels()
@@ -426,10 +435,13 @@ fn finish(
             }
         }
     }
-    let mut merged: Vec<Piece> = pieces
+    let merged: Vec<Piece> = pieces
         .into_iter()
         .flat_map(|ps| quadric::merge(ps, opts.merge_tol))
         .collect();
+    // Then across chains: an edge cut at junctions with texture is one
+    // line again, and long enough to count as one.
+    let mut merged = quadric::link(merged, opts.merge_tol, LINK_GAP, LINK_TURN);
     if opts.edges.log_epsilon.is_some() {
         drop_short(&mut merged, TEXTURE_PIECE * anchor.length());
     }

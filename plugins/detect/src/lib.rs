@@ -13,7 +13,8 @@
 //! 1. [`edges`]: colour-gradient two-scale Canny (our stand-in for SFE).
 //! 2. [`chains`]: edge pixels linked into ordered 8-connected chains.
 //! 3. [`quadric`]: chains split into parabola pieces within 3 px; later
-//!    merged within 5 px.
+//!    merged within 5 px, along a chain and across the gaps between
+//!    chains.
 //! 4. [`hough`]: wheels by a gradient-directed circle Hough transform and
 //!    the car's priors (wheel-anchored templates); box-anchored templates
 //!    use the object's silhouette box instead ([`detect`]).

@@ -1,6 +1,8 @@
 //! Quadric pieces (paper Fig. 3): chains split into low-curvature runs,
 //! each fitted by a quadratic Bézier (a parabola arc) by least squares,
-//! within a fitting error (3 px when splitting, 5 px when merging).
+//! within a fitting error (3 px when splitting, 5 px when merging). Merging
+//! joins neighbours along a chain ([`merge`]), then pieces of different
+//! chains that continue each other across a small gap ([`link`]).
 
 use crate::chains::Chain;
 use crate::fit::{chord_params, dist};
@@ -186,6 +188,119 @@ pub fn merge(pieces: Vec<Piece>, tol: f64) -> Vec<Piece> {
     out
 }
 
+/// An end of a piece: where it is and the way it leaves the piece.
+#[derive(Clone, Copy)]
+struct End {
+    piece: usize,
+    /// The piece's last point (or its first).
+    last: bool,
+    at: [f64; 2],
+    out: [f64; 2],
+}
+
+fn unit(a: [f64; 2]) -> [f64; 2] {
+    let n = a[0].hypot(a[1]).max(1e-12);
+    [a[0] / n, a[1] / n]
+}
+
+/// Joins pieces of *different* chains that continue each other: ends at
+/// most `gap` apart, leaving their pieces in opposite directions within
+/// `max_turn` (radians) and along the gap, and one parabola arc through
+/// both within `tol`. [`merge`] only joins neighbours along one chain;
+/// where texture touches a long edge (foliage above a roof), the edge is
+/// cut into chains at every junction, and only this puts it back together.
+/// Greedy, nearest ends first; repeated until nothing joins.
+pub fn link(mut pieces: Vec<Piece>, tol: f64, gap: f64, max_turn: f64) -> Vec<Piece> {
+    let cos = max_turn.cos();
+    loop {
+        let ends: Vec<End> = pieces
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.points.len() >= 2)
+            .flat_map(|(i, p)| {
+                [
+                    End {
+                        piece: i,
+                        last: false,
+                        at: p.points[0],
+                        out: unit([p.ctrl[0][0] - p.ctrl[1][0], p.ctrl[0][1] - p.ctrl[1][1]]),
+                    },
+                    End {
+                        piece: i,
+                        last: true,
+                        at: p.points[p.points.len() - 1],
+                        out: unit([p.ctrl[2][0] - p.ctrl[1][0], p.ctrl[2][1] - p.ctrl[1][1]]),
+                    },
+                ]
+            })
+            .collect();
+        // Ends bucketed on a `gap` grid: neighbours are in the 3×3 cells.
+        let cell = |p: [f64; 2]| ((p[0] / gap).floor() as i64, (p[1] / gap).floor() as i64);
+        let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> =
+            std::collections::HashMap::new();
+        for (k, e) in ends.iter().enumerate() {
+            grid.entry(cell(e.at)).or_default().push(k);
+        }
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (k, a) in ends.iter().enumerate() {
+            let (cx, cy) = cell(a.at);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for &l in grid.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                        let b = &ends[l];
+                        if l <= k || b.piece == a.piece {
+                            continue;
+                        }
+                        let d = dist(a.at, b.at);
+                        if d > gap || a.out[0] * b.out[0] + a.out[1] * b.out[1] > -cos {
+                            continue;
+                        }
+                        // Across a real gap, the gap itself runs along the edge.
+                        if d > 1.5 {
+                            let g = [(b.at[0] - a.at[0]) / d, (b.at[1] - a.at[1]) / d];
+                            if g[0] * a.out[0] + g[1] * a.out[1] < cos {
+                                continue;
+                            }
+                        }
+                        pairs.push((d, k, l));
+                    }
+                }
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut used = vec![false; pieces.len()];
+        let mut joined = 0;
+        for (_, k, l) in pairs {
+            let (a, b) = (ends[k], ends[l]);
+            if used[a.piece] || used[b.piece] {
+                continue;
+            }
+            // a's piece ending at the joint, then b's starting there.
+            let mut pts = pieces[a.piece].points.clone();
+            if !a.last {
+                pts.reverse();
+            }
+            let mut tail = pieces[b.piece].points.clone();
+            if b.last {
+                tail.reverse();
+            }
+            pts.extend(tail);
+            let merged = fit(&pts);
+            if merged.error <= tol {
+                used[a.piece] = true;
+                used[b.piece] = true;
+                pieces[a.piece] = merged;
+                pieces[b.piece].points.clear();
+                joined += 1;
+            }
+        }
+        pieces.retain(|p| !p.points.is_empty());
+        if joined == 0 {
+            return pieces;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,5 +328,44 @@ mod tests {
         assert_eq!(pieces.len(), 2);
         assert!(pieces.iter().all(|p| p.error <= 3.0));
         assert_eq!(merge(pieces, 5.0).len(), 2, "a right angle does not merge");
+    }
+
+    fn piece(pts: Vec<[f64; 2]>) -> Piece {
+        fit(&pts)
+    }
+
+    #[test]
+    fn pieces_of_one_edge_cut_by_junctions_are_linked() {
+        // One gentle arc cut into three runs (2–3 px gaps, the middle run
+        // reversed, as chains come out), and a crossing stroke nearby.
+        let arc = |x: f64| [x, 100.0 + 0.002 * (x - 150.0) * (x - 150.0)];
+        let a = piece((0..=90).map(|i| arc(i as f64)).collect());
+        let b = piece((93..=180).rev().map(|i| arc(i as f64)).collect());
+        let c = piece((183..=300).map(|i| arc(i as f64)).collect());
+        let cross = piece((0..=40).map(|i| [92.0, 60.0 + i as f64 * 2.0]).collect());
+        let out = link(vec![a, cross, b, c], 5.0, 6.0, 0.5);
+        assert_eq!(out.len(), 2, "the arc in one piece, the stroke apart");
+        let long = out
+            .iter()
+            .max_by(|x, y| x.length().total_cmp(&y.length()))
+            .unwrap();
+        assert!(
+            long.length() > 290.0 && long.error < 1.0,
+            "{}",
+            long.length()
+        );
+    }
+
+    #[test]
+    fn a_corner_or_a_wide_gap_is_not_linked() {
+        let a = piece((0..=60).map(|i| [i as f64, 0.0]).collect());
+        let down = piece((0..=60).map(|i| [62.0, 2.0 + i as f64]).collect());
+        let far = piece((75..=140).map(|i| [i as f64, 0.0]).collect());
+        assert_eq!(
+            link(vec![a.clone(), down], 5.0, 6.0, 0.5).len(),
+            2,
+            "corner"
+        );
+        assert_eq!(link(vec![a, far], 5.0, 6.0, 0.5).len(), 2, "15 px gap");
     }
 }
