@@ -4,19 +4,103 @@
 //! radius errors, key-point errors, line distances and time.
 //!
 //! ```text
-//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template IDS|KIND] [--verbose]
+//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template IDS|KIND] [--verbose] [--perturb]
 //! ```
 //! Images are looked for in `DIR/images/` and `DIR/`. Errors are relative:
 //! wheels as % of the image width (radius as % of the true radius), key
 //! points and lines as % of the car's length (front tip to rear tip).
+//! `--perturb` then runs every image again as [`perturb`] varies it
+//! (scaled, padded, lit, noisy, recompressed) and prints how the scores
+//! move.
+
+mod perturb;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use restyle_detect::fit::dist;
-use restyle_detect::{Options, detect_any, load_templates};
-use restyle_sdk::{BezierChain, Host};
+use restyle_detect::{Detection, Options, detect_any, load_templates};
+use restyle_sdk::{BezierChain, Host, Point};
 use serde_json::Value;
+
+/// The lines scored, in the table's order.
+const LINES: [&str; 3] = ["roof_line", "belt_line", "rocker_line"];
+
+/// One detection against its ground truth.
+struct Scores {
+    wheels: bool,
+    /// Worst wheel centre error, % of the width.
+    centre: Option<f64>,
+    /// Worst tyre radius error, % of the radius.
+    radius: Option<f64>,
+    /// Median key-point error, % of the car's length.
+    keypoints: Option<f64>,
+    /// Per key point, for `--verbose`.
+    detail: Vec<String>,
+    /// Mean distance of each of [`LINES`], % of the car's length.
+    lines: [Option<f64>; 3],
+}
+
+/// Score `found` (in some image's pixels; `back` takes its points, and
+/// `back_length` its radii, to the ground truth's) against `truth`.
+fn score(
+    found: &Detection,
+    truth: &Value,
+    width: f64,
+    back: &dyn Fn([f64; 2]) -> [f64; 2],
+    back_length: &dyn Fn(f64) -> f64,
+) -> Scores {
+    // Wheels, matched front-to-front.
+    let (mut ce, mut re) = (vec![], vec![]);
+    for (k, w) in truth["wheels"].as_array().into_iter().flatten().enumerate() {
+        let (Some(cx), Some(cy), Some(r)) =
+            (w["cx"].as_f64(), w["cy"].as_f64(), w["r_tire"].as_f64())
+        else {
+            continue;
+        };
+        if let Some(d) = found.wheels.get(k) {
+            ce.push(dist(back([d.cx, d.cy]), [cx, cy]) / width * 100.0);
+            re.push((back_length(d.r) - r).abs() / r * 100.0);
+        }
+    }
+    let kps = &truth["keypoints"];
+    let length = match (xy(&kps["front_tip"]["xy"]), xy(&kps["rear_tip"]["xy"])) {
+        (Some(a), Some(b)) => dist(a, b),
+        _ => width,
+    };
+    let mut ke = vec![];
+    let mut detail = Vec::new();
+    for (k, v) in kps.as_object().into_iter().flatten() {
+        if let (Some(t), Some(d)) = (xy(&v["xy"]), found.keypoints.get(k)) {
+            let e = dist(t, back(*d)) / length * 100.0;
+            ke.push(e);
+            detail.push(format!("{k} {e:.1}"));
+        }
+    }
+    let lines = LINES.map(|label| {
+        let poly: Vec<[f64; 2]> = truth["polylines"][label]
+            .as_array()?
+            .iter()
+            .filter_map(xy)
+            .collect();
+        let curve = found.curves.iter().find(|c| c.label == label)?;
+        let mut chain = curve.source.clone();
+        for p in chain.points_mut() {
+            let q = back([p.x, p.y]);
+            *p = Point::new(q[0], q[1]);
+        }
+        (poly.len() >= 2).then(|| line_distance(&chain, &poly) / length * 100.0)
+    });
+    let max = |v: &[f64]| v.iter().copied().reduce(f64::max);
+    Scores {
+        wheels: found.wheels.len() == 2,
+        centre: max(&ce),
+        radius: max(&re),
+        keypoints: median(ke),
+        detail,
+        lines,
+    }
+}
 
 fn xy(v: &Value) -> Option<[f64; 2]> {
     let a = v.as_array()?;
@@ -69,7 +153,7 @@ fn fmt(v: Option<f64>) -> String {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let Some(dir) = args.first().filter(|a| !a.starts_with("--")) else {
-        eprintln!("usage: detect-eval DIR [--debug OUT] [--template ID] [--verbose]");
+        eprintln!("usage: detect-eval DIR [--debug OUT] [--template ID] [--verbose] [--perturb]");
         std::process::exit(2);
     };
     let flag = |name: &str| {
@@ -81,6 +165,7 @@ fn main() {
     let dir = PathBuf::from(dir);
     let debug = flag("--debug").map(PathBuf::from);
     let verbose = args.iter().any(|a| a == "--verbose");
+    let perturbed = args.iter().any(|a| a == "--perturb");
     let template_id = flag("--template").unwrap_or_else(|| restyle_detect::DEFAULT_TEMPLATE.into());
     let gt_path = dir.join("ground_truth.json");
     let gt: Value = match std::fs::read_to_string(&gt_path)
@@ -119,6 +204,8 @@ fn main() {
     let mut negatives = Vec::new();
     let mut stages = Vec::new();
     let (mut cars, mut with_wheels) = (0, 0);
+    // The images found, for `--perturb`.
+    let mut cases: Vec<(String, PathBuf, Value)> = Vec::new();
     for (name, truth) in gt.as_object().into_iter().flatten() {
         if name.starts_with('_') {
             continue;
@@ -151,6 +238,7 @@ fn main() {
         let eval = truth.get("eval").and_then(Value::as_str).unwrap_or("");
         if eval == "negative" {
             negatives.push((name.clone(), found.confidence, found.curves.len()));
+            cases.push((name.clone(), path, truth.clone()));
             println!(
                 "| {name} | negative | {used} | {:.2} | – | – | – | – | – | – | {ms:.0} |",
                 found.confidence
@@ -158,35 +246,9 @@ fn main() {
             continue;
         }
         cars += 1;
-        if found.wheels.len() == 2 {
+        let sc = score(&found, truth, width, &|p| p, &|r| r);
+        if sc.wheels {
             with_wheels += 1;
-        }
-        // Wheels, matched front-to-front.
-        let (mut ce, mut re) = (vec![], vec![]);
-        for (k, w) in truth["wheels"].as_array().into_iter().flatten().enumerate() {
-            let (Some(cx), Some(cy), Some(r)) =
-                (w["cx"].as_f64(), w["cy"].as_f64(), w["r_tire"].as_f64())
-            else {
-                continue;
-            };
-            if let Some(d) = found.wheels.get(k) {
-                ce.push(dist([d.cx, d.cy], [cx, cy]) / width * 100.0);
-                re.push((d.r - r).abs() / r * 100.0);
-            }
-        }
-        let kps = &truth["keypoints"];
-        let length = match (xy(&kps["front_tip"]["xy"]), xy(&kps["rear_tip"]["xy"])) {
-            (Some(a), Some(b)) => dist(a, b),
-            _ => width,
-        };
-        let mut ke = vec![];
-        let mut detail = Vec::new();
-        for (k, v) in kps.as_object().into_iter().flatten() {
-            if let (Some(t), Some(d)) = (xy(&v["xy"]), found.keypoints.get(k)) {
-                let e = dist(t, *d) / length * 100.0;
-                ke.push(e);
-                detail.push(format!("{k} {e:.1}"));
-            }
         }
         if verbose {
             eprintln!(
@@ -195,48 +257,30 @@ fn main() {
             );
             eprintln!(
                 "{name}: key point errors (% of length): {}",
-                detail.join(", ")
+                sc.detail.join(", ")
             );
             eprintln!(
                 "{name}: curve confidence: {}",
                 joined(&found.curve_confidence, |(l, c)| format!("{l} {c:.2}"))
             );
         }
-        let mut cells = Vec::new();
-        for label in ["roof_line", "belt_line", "rocker_line"] {
-            let poly: Option<Vec<[f64; 2]>> = truth["polylines"][label]
-                .as_array()
-                .map(|a| a.iter().filter_map(xy).collect());
-            let curve = found.curves.iter().find(|c| c.label == label);
-            let d = match (poly, curve) {
-                (Some(p), Some(c)) if p.len() >= 2 => {
-                    Some(line_distance(&c.source, &p) / length * 100.0)
-                }
-                _ => None,
-            };
+        for (label, d) in LINES.iter().zip(sc.lines) {
             if let Some(d) = d {
                 lines.entry(label).or_default().push(d);
             }
-            cells.push(fmt(d));
         }
-        let max = |v: &[f64]| {
-            v.iter()
-                .copied()
-                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
-        };
         println!(
             "| {name} | {eval} | {used} | {:.2} | {} | {} | {} | {} | {ms:.0} |",
             found.confidence,
-            fmt(max(&ce)),
-            fmt(max(&re)),
-            fmt(median(ke.clone())),
-            cells.join(" | ")
+            fmt(sc.centre),
+            fmt(sc.radius),
+            fmt(sc.keypoints),
+            joined(&sc.lines, |d| fmt(*d)).replace(", ", " | ")
         );
-        all_c.extend(ce);
-        all_r.extend(re);
-        if let Some(k) = median(ke) {
-            all_k.push(k);
-        }
+        all_c.extend(sc.centre);
+        all_r.extend(sc.radius);
+        all_k.extend(sc.keypoints);
+        cases.push((name.clone(), path, truth.clone()));
     }
     println!();
     println!("overall: both wheels found on {with_wheels} of {cars} car images");
@@ -266,5 +310,103 @@ fn main() {
             Options::default().min_confidence,
             if n == 0 { "✓" } else { "✗" }
         );
+    }
+    if perturbed {
+        stability(&cases, &templates);
+    }
+}
+
+/// `--perturb`: every image again, once per [`perturb::NAMES`] variant,
+/// scored in the original's pixels; then per variant the overall figures
+/// and whether every target of the unperturbed run still holds.
+fn stability(cases: &[(String, PathBuf, Value)], templates: &[restyle_sdk::template::Template]) {
+    println!();
+    println!("stability (--perturb): each image varied, scored against the same ground truth");
+    println!();
+    println!(
+        "| image | variant | template | confidence | wheel centre err % W | wheel radius err % | key points median err % L | roof % L | belt % L | rocker % L |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let threshold = Options::default().min_confidence;
+    let mut summary = Vec::new();
+    for variant in perturb::NAMES {
+        let (mut cars, mut wheels, mut negatives_ok, mut negatives) = (0, 0, 0, 0);
+        let (mut c, mut r, mut k) = (vec![], vec![], vec![]);
+        let mut lines: [Vec<f64>; 3] = Default::default();
+        for (name, path, truth) in cases {
+            let original = match image::open(path) {
+                Ok(i) => i,
+                Err(e) => {
+                    eprintln!("detect-eval: {}: {e}", path.display());
+                    continue;
+                }
+            };
+            let v = match perturb::make(&original, variant) {
+                Ok(v) => v,
+                Err(why) => {
+                    println!("| {name} | {variant} | not run: {why} | | | | | | | |");
+                    continue;
+                }
+            };
+            let found = detect_any(&v.pixels, templates, &Options::default(), &Host::detached());
+            let used = found.template.rsplit('.').next().unwrap_or("").to_owned();
+            if truth.get("eval").and_then(Value::as_str) == Some("negative") {
+                negatives += 1;
+                if found.curves.is_empty() && found.confidence < threshold {
+                    negatives_ok += 1;
+                }
+                println!(
+                    "| {name} | {variant} | {used} | {:.2} | – | – | – | – | – | – |",
+                    found.confidence
+                );
+                continue;
+            }
+            cars += 1;
+            let width = original.width() as f64;
+            let sc = score(&found, truth, width, &|p| v.back(p), &|x| v.back_length(x));
+            if sc.wheels {
+                wheels += 1;
+            }
+            c.extend(sc.centre);
+            r.extend(sc.radius);
+            k.extend(sc.keypoints);
+            for (all, d) in lines.iter_mut().zip(sc.lines) {
+                all.extend(d);
+            }
+            println!(
+                "| {name} | {variant} | {used} | {:.2} | {} | {} | {} | {} |",
+                found.confidence,
+                fmt(sc.centre),
+                fmt(sc.radius),
+                fmt(sc.keypoints),
+                joined(&sc.lines, |d| fmt(*d)).replace(", ", " | ")
+            );
+        }
+        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        let (cmax, rmax, kmed) = (
+            c.iter().copied().reduce(f64::max),
+            r.iter().copied().reduce(f64::max),
+            median(k),
+        );
+        let means = [mean(&lines[0]), mean(&lines[1]), mean(&lines[2])];
+        let held = wheels == cars
+            && cmax.is_some_and(|x| x <= 2.0)
+            && rmax.is_some_and(|x| x <= 10.0)
+            && kmed.is_some_and(|x| x <= 3.0)
+            && means.iter().all(|m| m.is_some_and(|x| x <= 1.5))
+            && negatives_ok == negatives;
+        summary.push(format!(
+            "{variant}: wheels on {wheels} of {cars}, centre max {} % W, radius max {} %, key points median {} % L, \
+             roof / belt / rocker means {} % L, negatives {negatives_ok} of {negatives}: {}",
+            fmt(cmax),
+            fmt(rmax),
+            fmt(kmed),
+            joined(&means, |m| fmt(*m)).replace(", ", " / "),
+            if held { "all targets hold ✓" } else { "a target fails ✗" }
+        ));
+    }
+    println!();
+    for line in summary {
+        println!("stability: {line}");
     }
 }
