@@ -312,14 +312,18 @@ fn main() {
         );
     }
     if perturbed {
-        stability(&cases, &templates);
+        stability(&cases, &templates, debug.as_deref());
     }
 }
 
 /// `--perturb`: every image again, once per [`perturb::NAMES`] variant,
 /// scored in the original's pixels; then per variant the overall figures
 /// and whether every target of the unperturbed run still holds.
-fn stability(cases: &[(String, PathBuf, Value)], templates: &[restyle_sdk::template::Template]) {
+fn stability(
+    cases: &[(String, PathBuf, Value)],
+    templates: &[restyle_sdk::template::Template],
+    debug: Option<&Path>,
+) {
     println!();
     println!("stability (--perturb): each image varied, scored against the same ground truth");
     println!();
@@ -348,7 +352,17 @@ fn stability(cases: &[(String, PathBuf, Value)], templates: &[restyle_sdk::templ
                     continue;
                 }
             };
-            let found = detect_any(&v.pixels, templates, &Options::default(), &Host::detached());
+            let mut opts = Options::default();
+            if let Some(d) = debug {
+                // `OUT/<image stem>-<variant>`, the variant's name in plain characters.
+                let tag: String = variant
+                    .chars()
+                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+                    .collect();
+                let stem = Path::new(name).file_stem().unwrap_or_default().to_string_lossy();
+                opts.debug = Some(d.join(format!("{stem}-{tag}")));
+            }
+            let found = detect_any(&v.pixels, templates, &opts, &Host::detached());
             let used = found.template.rsplit('.').next().unwrap_or("").to_owned();
             if truth.get("eval").and_then(Value::as_str) == Some("negative") {
                 negatives += 1;
