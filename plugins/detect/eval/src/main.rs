@@ -359,7 +359,10 @@ fn stability(
                     .chars()
                     .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
                     .collect();
-                let stem = Path::new(name).file_stem().unwrap_or_default().to_string_lossy();
+                let stem = Path::new(name)
+                    .file_stem()
+                    .unwrap_or_default()
+                    .to_string_lossy();
                 opts.debug = Some(d.join(format!("{stem}-{tag}")));
             }
             let found = detect_any(&v.pixels, templates, &opts, &Host::detached());
