@@ -45,6 +45,32 @@ fn bern(t: f64) -> [f64; 4] {
 /// fits crawl.
 const ROUNDS: usize = 12;
 const POINT_ROUNDS: usize = 2;
+/// Curve samples checked against the point run in each round.
+const EXCURSION_SAMPLES: usize = 32;
+
+/// Distance from `q` to the polyline through `pts`, and the index of the
+/// nearer end of the nearest segment.
+fn to_run(q: Point, pts: &[[f64; 2]]) -> (usize, f64) {
+    if pts.len() == 1 {
+        return (0, q.distance(p(pts[0])));
+    }
+    let mut best = (0, f64::INFINITY);
+    for (i, w) in pts.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l2 = dx * dx + dy * dy;
+        let t = if l2 > 0.0 {
+            (((q.x - a[0]) * dx + (q.y - a[1]) * dy) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = q.distance(Point::new(a[0] + t * dx, a[1] + t * dy));
+        if d < best.1 {
+            best = (if t < 0.5 { i } else { i + 1 }, d);
+        }
+    }
+    best
+}
 
 fn solve4(mut m: [[f64; 5]; 4]) -> Option<[f64; 4]> {
     for c in 0..4 {
@@ -142,6 +168,17 @@ pub fn fit_one(pts: &[[f64; 2]]) -> (CubicBezier, f64, usize) {
                 at = i;
             }
         }
+        // The points can all sit near the curve while a stretch of it,
+        // matched by none, swings far out (an ill-conditioned solve on a
+        // short, stepped run sent a handle 17 000 px away): the curve's own
+        // distance from the points counts too.
+        for k in 0..=EXCURSION_SAMPLES {
+            let (i, e) = to_run(bez.eval(k as f64 / EXCURSION_SAMPLES as f64), pts);
+            if e > worst {
+                worst = e;
+                at = i;
+            }
+        }
         if best.is_none_or(|b| worst < b.1) {
             best = Some((bez, worst, at));
         }
@@ -218,6 +255,74 @@ fn join(segs: Vec<CubicBezier>) -> BezierChain {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Largest distance from the chain (sampled) to the point run.
+    fn excursion(chain: &BezierChain, pts: &[[f64; 2]]) -> f64 {
+        let n = chain.segment_count() as f64;
+        (0..=400)
+            .map(|k| to_run(chain.eval(k as f64 / 400.0 * n), pts).1)
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_staircase_trace_does_not_throw_the_curve_off() {
+        // A traced roof from a perturbed run of the orchard photo: runs
+        // joined by short steps, one stepping back. A fit once sent a
+        // control point hundreds of pixels away (900 % of the car's length).
+        let pts: Vec<[f64; 2]> = vec![
+            [314.13911464209605, 274.44821088305696],
+            [315.8791018765992, 274.453614340923],
+            [317.6195229538785, 274.4961258603138],
+            [319.41187229629014, 274.58344158075926],
+            [321.1988865694324, 274.1501843517433],
+            [322.94543089636045, 274.31972966005037],
+            [324.8342350864804, 273.9836217667464],
+            [326.5817526777667, 274.2480683988855],
+            [328.425312007698, 274.0016168177698],
+            [330.3799082535561, 273.8273540737881],
+            [332.25770922319305, 273.6900688074208],
+            [334.1456729543297, 273.60170361752944],
+            [336.16458417191905, 273.60858075851957],
+            [338.07287921503473, 273.6326082034864],
+            [340.12016039790535, 273.7611607315467],
+            [342.03755372180467, 273.8953196822199],
+            [344.09593978553977, 274.14194868471117],
+            [343.7922890355681, 279.249792595227],
+            [343.315599330682, 284.3276923398192],
+            [345.07341145444656, 284.5857476234174],
+            [346.8341717821879, 284.8912970778567],
+            [348.6040530479598, 285.2404868693979],
+            [350.65040028866565, 285.14100440367434],
+            [352.4312724491751, 285.57412539564297],
+            [354.18372695749866, 286.0224538785216],
+            [355.64155619790836, 286.981784031067],
+            [354.5316122267456, 291.6695551533272],
+            [353.35358652982706, 296.3306868171593],
+            [355.02959923035354, 296.8161752102736],
+            [356.3986832239068, 297.78207272806077],
+            [358.92135041200913, 297.1500040176934],
+            [361.4464592891352, 296.51284686231537],
+            [363.16456409051744, 297.01353431057487],
+            [364.8844764882523, 297.48786652060784],
+            [366.6033064470364, 297.9206969963671],
+            [369.0190932215576, 297.07336305688915],
+            [371.3252977841142, 296.0918414290829],
+            [372.5304246505864, 296.6787105148068],
+            [374.01526062515256, 296.6648941721299],
+            [375.0536327536135, 296.97523579998034],
+            [376.0298650489676, 296.58473733191585],
+            [376.7755792756132, 296.6209403667889],
+            [377.4584950051053, 296.54045698133444],
+            [378.1395697640419, 296.33291761069376],
+        ];
+        let chain = fit_chain(&pts, 1.5 * 845.0 / 1500.0, 4);
+        let e = excursion(&chain, &pts);
+        assert!(
+            e < 6.0,
+            "the curve leaves the points by {e} px: {:?}",
+            chain.points()
+        );
+    }
 
     #[test]
     fn a_known_cubic_is_refitted() {
