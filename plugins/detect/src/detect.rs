@@ -31,8 +31,9 @@ pub const DARK: f32 = 0.3;
 /// selection. Those edges amplify texture — foliage, grass — into short
 /// pieces everywhere, which pulled the template into the trees of the
 /// orchard photo; body lines run for a good part of the wheelbase.
-/// Chosen on that one photo (docs/benchmarks.md: 0.06–0.10 all do about as
-/// well, 0.12 loses its belt line); plain edges keep every piece, since a
+/// Chosen on that one photo, and the line means over the evaluation set
+/// swing with it (docs/benchmarks.md: with linking, 0.06–0.20 gave roof
+/// means of 1.05–1.76 % of length); plain edges keep every piece, since a
 /// sketch's strokes are short.
 pub const TEXTURE_PIECE: f64 = 0.1;
 

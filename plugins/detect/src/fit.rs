@@ -50,7 +50,7 @@ const EXCURSION_SAMPLES: usize = 32;
 
 /// Distance from `q` to the polyline through `pts`, and the index of the
 /// nearer end of the nearest segment.
-fn to_run(q: Point, pts: &[[f64; 2]]) -> (usize, f64) {
+pub fn to_run(q: Point, pts: &[[f64; 2]]) -> (usize, f64) {
     if pts.len() == 1 {
         return (0, q.distance(p(pts[0])));
     }

@@ -3,8 +3,10 @@
 //!
 //! faer's general solve calls its dense triangular-solve and matrix-product
 //! kernels once per supernode. The warp mesh's nested-dissection factor has
-//! thousands of small supernodes (most 8–31 columns wide on the benchmark
-//! scene, 8565 of them), where that dispatch costs more than the arithmetic.
+//! thousands of small supernodes (8565 of median width 13 on the preview
+//! mesh of the benchmark's moderate scene: `RESTYLE_WARP_TIMING=1
+//! warp-bench resolve moderate`), where that dispatch costs more than the
+//! arithmetic.
 //! Here the same two passes are plain loops over the factor's values in
 //! faer's own layout (each supernode a column-major block: its diagonal
 //! block on top, the rows of its pattern below), with the inner products
@@ -68,6 +70,17 @@ impl Backsolve {
             longest,
             len_val: sn.len_val(),
         })
+    }
+
+    /// How many supernodes, and the median one's width (columns): what
+    /// `RESTYLE_WARP_TIMING=1` reports.
+    pub fn shape(&self) -> (usize, usize) {
+        let mut widths: Vec<usize> = self.blocks.iter().map(|b| b.width).collect();
+        widths.sort_unstable();
+        (
+            widths.len(),
+            widths.get(widths.len() / 2).copied().unwrap_or(0),
+        )
     }
 
     /// Solve `K x = b` in place (`b` in the matrix's own order) with the

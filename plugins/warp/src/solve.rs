@@ -289,29 +289,21 @@ fn minus_k_identity(
     rhs: &Mat<f64>,
 ) -> Mat<f64> {
     let n = rhs.nrows();
-    let mut id = Mat::<f64>::zeros(n, 2);
+    let mut id = [vec![0.0; n], vec![0.0; n]];
     for (node, u) in unknown.iter().enumerate() {
         if let Some(u) = u {
             let p = node_pos(grid, node);
-            id[(*u as usize, 0)] = p[0];
-            id[(*u as usize, 1)] = p[1];
+            id[0][*u as usize] = p[0];
+            id[1][*u as usize] = p[1];
         }
     }
-    let mut out = rhs.clone();
-    let (cp, ri, val) = (
-        lower.symbolic().col_ptr(),
-        lower.symbolic().row_idx(),
-        lower.val(),
-    );
-    for c in 0..n {
-        for k in cp[c]..cp[c + 1] {
-            let (r, v) = (ri[k], val[k]);
-            for d in 0..2 {
-                out[(r, d)] -= v * id[(c, d)];
-                if r != c {
-                    out[(c, d)] -= v * id[(r, d)];
-                }
-            }
+    let mut out = Mat::<f64>::zeros(n, 2);
+    let mut r = vec![0.0; n];
+    for (d, id) in id.iter().enumerate() {
+        let b: Vec<f64> = rhs.col(d).iter().copied().collect();
+        residual(lower, &b, id, &mut r);
+        for (i, v) in r.iter().enumerate() {
+            out[(i, d)] = *v;
         }
     }
     out
@@ -497,9 +489,17 @@ impl System {
         };
         let t_numeric = std::time::Instant::now();
         let base_rhs_displacement = minus_k_identity(&mat, &grid, &unknown, &base_rhs);
+        let backsolve = Backsolve::new(&symbolic);
         if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
+            let layout = match &backsolve {
+                Some(b) => {
+                    let (count, median) = b.shape();
+                    format!("{count} supernodes (median width {median})")
+                }
+                None => "simplicial".into(),
+            };
             eprintln!(
-                "warp: {n} unknowns, {} entries, factor {} values in {} precision; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
+                "warp: {n} unknowns, {} entries, factor {} values, {layout}, in {} precision; assemble {:.1} ms, symbolic {:.1} ms, numeric {:.1} ms",
                 mat.compute_nnz(),
                 symbolic.len_val(),
                 match factor {
@@ -511,7 +511,6 @@ impl System {
                 (t_numeric - t_symbolic).as_secs_f64() * 1e3
             );
         }
-        let backsolve = Backsolve::new(&symbolic);
         Ok(Self {
             grid,
             unknown,
@@ -570,10 +569,11 @@ impl System {
                 let exact = (!converged)
                     .then(|| double_factor(&self.symbolic, &self.lower).ok())
                     .flatten();
-                match exact {
-                    Some(f) => self.displaced(solve_columns(&self.symbolic, &f, rhs)),
-                    None => self.displaced(d),
-                }
+                let d = match exact {
+                    Some(f) => solve_columns(&self.symbolic, &f, rhs),
+                    None => d,
+                };
+                self.displaced(|u| [d[(u, 0)], d[(u, 1)]])
             }
         };
         if std::env::var_os("RESTYLE_WARP_TIMING").is_some() {
@@ -629,13 +629,14 @@ impl System {
         map
     }
 
-    /// Node values from solved displacements of the unknowns.
-    fn displaced(&self, d: Mat<f64>) -> NodeMap {
+    /// Node values from the displacement of each unknown (by index).
+    fn displaced(&self, d: impl Fn(usize) -> [f64; 2]) -> NodeMap {
         let mut map = NodeMap::identity(self.grid.clone());
-        for (node, u) in self.unknown.iter().enumerate() {
+        for (value, u) in map.values.iter_mut().zip(&self.unknown) {
             if let Some(u) = u {
-                map.values[node] =
-                    map.values[node] + Point::new(d[(*u as usize, 0)], d[(*u as usize, 1)]);
+                let [dx, dy] = d(*u as usize);
+                value.x += dx;
+                value.y += dy;
             }
         }
         map
@@ -668,14 +669,7 @@ impl System {
             || self.solve_f32(single, &mut x),
             || self.solve_f32(single, &mut y),
         );
-        let mut map = NodeMap::identity(self.grid.clone());
-        for (value, u) in map.values.iter_mut().zip(&self.unknown) {
-            if let Some(u) = u {
-                value.x += x[*u as usize] as f64;
-                value.y += y[*u as usize] as f64;
-            }
-        }
-        map
+        self.displaced(|u| [x[u] as f64, y[u] as f64])
     }
 
     /// `K d = b` in place on a single-precision factor.
@@ -810,6 +804,12 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
+    /// `a` within `tol` of `b` at every node.
+    fn assert_within(a: &NodeMap, b: &NodeMap, tol: f64) {
+        let w = worst(a, b);
+        assert!(w < tol, "{w} px apart (allowed {tol})");
+    }
+
     fn lifted() -> (Vec<Point>, Vec<Point>) {
         let pos: Vec<Point> = (0..40)
             .map(|k| Point::new(6.5 + k as f64 * 1.3, 20.2 + 0.2 * k as f64))
@@ -830,11 +830,7 @@ mod tests {
             "harmonic: single factor"
         );
         let refined = mixed.solve(&vals);
-        assert!(
-            worst(&refined, &double) < 1e-4,
-            "{}",
-            worst(&refined, &double)
-        );
+        assert_within(&refined, &double, 1e-4);
         // Without refinement it is visibly less exact: the refinement did
         // the work.
         let unrefined = mixed.solve_single(&vals);
@@ -877,14 +873,8 @@ mod tests {
         let double = System::factor_with(grid, &pos, Smoothness::Harmonic, Precision::Double)
             .unwrap()
             .solve(&vals);
-        let refined = sys.solve(&vals);
-        assert!(
-            worst(&refined, &double) < 1e-4,
-            "{}",
-            worst(&refined, &double)
-        );
-        let fast = sys.solve_single(&vals);
-        assert!(worst(&fast, &double) < 0.01, "{}", worst(&fast, &double));
+        assert_within(&sys.solve(&vals), &double, 1e-4);
+        assert_within(&sys.solve_single(&vals), &double, 0.01);
     }
 
     #[test]

@@ -18,7 +18,7 @@ mod perturb;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use restyle_detect::fit::dist;
+use restyle_detect::fit::{dist, to_run};
 use restyle_detect::{Detection, Options, detect_any, load_templates};
 use restyle_sdk::{BezierChain, Host, Point};
 use serde_json::Value;
@@ -107,28 +107,12 @@ fn xy(v: &Value) -> Option<[f64; 2]> {
     Some([a.first()?.as_f64()?, a.get(1)?.as_f64()?])
 }
 
-fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    dist(p, [a[0] + t * dx, a[1] + t * dy])
-}
-
 /// Mean distance from points along the detected curve to the polyline.
 fn line_distance(curve: &BezierChain, poly: &[[f64; 2]]) -> f64 {
     let n = curve.segment_count() as f64;
     let samples = 200;
     (0..=samples)
-        .map(|k| {
-            let q = curve.eval(k as f64 / samples as f64 * n);
-            poly.windows(2)
-                .map(|w| seg_dist([q.x, q.y], w[0], w[1]))
-                .fold(f64::INFINITY, f64::min)
-        })
+        .map(|k| to_run(curve.eval(k as f64 / samples as f64 * n), poly).1)
         .sum::<f64>()
         / (samples + 1) as f64
 }
@@ -332,20 +316,24 @@ fn stability(
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let threshold = Options::default().min_confidence;
+    // Each original decoded once, for all its variants.
+    let originals: Vec<(&String, image::DynamicImage, &Value)> = cases
+        .iter()
+        .filter_map(|(name, path, truth)| match image::open(path) {
+            Ok(i) => Some((name, i, truth)),
+            Err(e) => {
+                eprintln!("detect-eval: {}: {e}", path.display());
+                None
+            }
+        })
+        .collect();
     let mut summary = Vec::new();
     for variant in perturb::NAMES {
         let (mut cars, mut wheels, mut negatives_ok, mut negatives) = (0, 0, 0, 0);
         let (mut c, mut r, mut k) = (vec![], vec![], vec![]);
         let mut lines: [Vec<f64>; 3] = Default::default();
-        for (name, path, truth) in cases {
-            let original = match image::open(path) {
-                Ok(i) => i,
-                Err(e) => {
-                    eprintln!("detect-eval: {}: {e}", path.display());
-                    continue;
-                }
-            };
-            let v = match perturb::make(&original, variant) {
+        for (name, original, truth) in &originals {
+            let v = match perturb::make(original, variant) {
                 Ok(v) => v,
                 Err(why) => {
                     println!("| {name} | {variant} | not run: {why} | | | | | | | |");
