@@ -4,7 +4,7 @@
 //! radius errors, key-point errors, line distances and time.
 //!
 //! ```text
-//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template IDS|KIND] [--verbose] [--perturb]
+//! cargo run --release -p restyle-detect-eval -- DIR [--debug OUT] [--template IDS|KIND] [--verbose] [--perturb] [--only TEXT]
 //! ```
 //! Images are looked for in `DIR/images/` and `DIR/`. Errors are relative:
 //! wheels as % of the image width (radius as % of the true radius), key
@@ -137,7 +137,9 @@ fn fmt(v: Option<f64>) -> String {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let Some(dir) = args.first().filter(|a| !a.starts_with("--")) else {
-        eprintln!("usage: detect-eval DIR [--debug OUT] [--template ID] [--verbose] [--perturb]");
+        eprintln!(
+            "usage: detect-eval DIR [--debug OUT] [--template ID] [--verbose] [--perturb] [--only TEXT]"
+        );
         std::process::exit(2);
     };
     let flag = |name: &str| {
@@ -150,6 +152,9 @@ fn main() {
     let debug = flag("--debug").map(PathBuf::from);
     let verbose = args.iter().any(|a| a == "--verbose");
     let perturbed = args.iter().any(|a| a == "--perturb");
+    // Only the images whose file name contains this (the overall lines
+    // then summarise those alone).
+    let only = flag("--only");
     let template_id = flag("--template").unwrap_or_else(|| restyle_detect::DEFAULT_TEMPLATE.into());
     let gt_path = dir.join("ground_truth.json");
     let gt: Value = match std::fs::read_to_string(&gt_path)
@@ -191,7 +196,7 @@ fn main() {
     // The images found, for `--perturb`.
     let mut cases: Vec<(String, PathBuf, Value)> = Vec::new();
     for (name, truth) in gt.as_object().into_iter().flatten() {
-        if name.starts_with('_') {
+        if name.starts_with('_') || only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
             continue;
         }
         let Some(path) = find(name) else {
@@ -265,6 +270,13 @@ fn main() {
         all_r.extend(sc.radius);
         all_k.extend(sc.keypoints);
         cases.push((name.clone(), path, truth.clone()));
+    }
+    if let (Some(o), true) = (&only, cases.is_empty()) {
+        eprintln!(
+            "detect-eval: --only {o}: no image named in {} has that in its name",
+            gt_path.display()
+        );
+        std::process::exit(2);
     }
     println!();
     println!("overall: both wheels found on {with_wheels} of {cars} car images");
