@@ -124,20 +124,62 @@ impl Detection {
     }
 }
 
-/// Maps the template frame into working pixels.
+/// Maps the template frame into working pixels: an affine map, after the
+/// part of the template above `pivot` (frame y grows downwards, so above
+/// is `y < pivot`) has been stretched in height by `height` and leaned by
+/// `lean` ([`stretch`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
     origin: [f64; 2],
     u: [f64; 2],
     v: [f64; 2],
+    pivot: f64,
+    height: f64,
+    lean: f64,
 }
 
 impl Frame {
+    /// The affine frame with origin and axes, nothing stretched.
+    fn affine(origin: [f64; 2], u: [f64; 2], v: [f64; 2]) -> Self {
+        Self {
+            origin,
+            u,
+            v,
+            pivot: 0.0,
+            height: 1.0,
+            lean: 0.0,
+        }
+    }
+
+    /// Frame point after the stretch, still in frame units.
+    fn lifted(&self, p: [f64; 2]) -> [f64; 2] {
+        let up = p[1] - self.pivot;
+        if up < 0.0 {
+            [p[0] + self.lean * up, self.pivot + self.height * up]
+        } else {
+            p
+        }
+    }
+
     /// Frame point → working pixels.
     pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        let [x, y] = self.lifted(p);
         [
-            self.origin[0] + p[0] * self.u[0] + p[1] * self.v[0],
-            self.origin[1] + p[0] * self.u[1] + p[1] * self.v[1],
+            self.origin[0] + x * self.u[0] + y * self.v[0],
+            self.origin[1] + x * self.u[1] + y * self.v[1],
+        ]
+    }
+
+    /// A direction `d` at frame point `p` → working pixels (not unit).
+    fn direction(&self, p: [f64; 2], d: [f64; 2]) -> [f64; 2] {
+        let [dx, dy] = if p[1] < self.pivot {
+            [d[0] + self.lean * d[1], self.height * d[1]]
+        } else {
+            d
+        };
+        [
+            dx * self.u[0] + dy * self.v[0],
+            dx * self.u[1] + dy * self.v[1],
         ]
     }
 
@@ -232,9 +274,12 @@ fn detect_working(
     host: &Host<'_>,
     clock: Clock,
 ) -> Detection {
-    let dark = opts.edges.log_epsilon.is_none()
-        && templates.iter().all(wheeled)
-        && mean_brightness(&work.rgb) < DARK;
+    let brightness = mean_brightness(&work.rgb);
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        eprintln!("mean brightness {brightness:.3} (dark below {DARK})");
+    }
+    let dark =
+        opts.edges.log_epsilon.is_none() && templates.iter().all(wheeled) && brightness < DARK;
     if !dark {
         return detect_pass(work, templates, opts, host, clock);
     }
@@ -472,16 +517,12 @@ fn finish(
                 if v[1] < 0.0 {
                     v = [-v[0], -v[1]];
                 }
-                Frame { origin: f, u, v }
+                Frame::affine(f, u, v)
             };
             vec![(frame(l, r), "left"), (frame(r, l), "right")]
         }
         AnchorFound::Box(b) => vec![(
-            Frame {
-                origin: [b[0], b[1]],
-                u: [b[2] - b[0], 0.0],
-                v: [0.0, b[3] - b[1]],
-            },
+            Frame::affine([b[0], b[1]], [b[2] - b[0], 0.0], [0.0, b[3] - b[1]]),
             "",
         )],
     };
@@ -544,6 +585,18 @@ fn finish(
         total_len += len;
         covered_len += len * tr.coverage;
         out.curve_confidence.push((tc.label.clone(), tr.coverage));
+        if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+            eprintln!(
+                "curve {} {} coverage {:.3} stations {} from {:?} to {:?} {}",
+                template.id,
+                tc.label,
+                tr.coverage,
+                tr.points.len(),
+                pts.first().map(|p| p.map(|x| x.round())),
+                pts.last().map(|p| p.map(|x| x.round())),
+                best.front_is
+            );
+        }
         if tr.coverage < MIN_CURVE_COVERAGE {
             // Mostly guessed from the template: not a found line.
             missing.push(tc.label.as_str());
@@ -906,15 +959,21 @@ fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
     Some([x0, y0, x1, y1])
 }
 
-/// The frame stretched by height `h` and lean `s` (frame y ↦ s·u + h·v)
-/// that brings the template's points closest to the edges.
-fn stretch(frame: Frame, samples: &[[f64; 2]], distances: &DistanceMap) -> Frame {
+/// The frame with the template's upper part — everything above `pivot`
+/// in frame y — stretched in height and leaned so that the template's
+/// points come closest to the edges (chamfer distance). Below the pivot
+/// (wheel arches, rocker, the bumpers' feet) the template stays as the
+/// wheels placed it: a car's arches are round whatever its height.
+/// Stretching them with the cabin, as the whole-template search before
+/// did, made a tall drawing's arches pull the search towards a low roof:
+/// on the cartoon sketch, padded by 4 % or recompressed, the roof was
+/// placed on the window sill (docs/benchmarks.md).
+fn stretch(frame: Frame, pivot: f64, samples: &[[f64; 2]], distances: &DistanceMap) -> Frame {
     let far = (0.05 * frame.scale()) as f32;
-    let with = |h: f64, s: f64| Frame {
-        v: [
-            s * frame.u[0] + h * frame.v[0],
-            s * frame.u[1] + h * frame.v[1],
-        ],
+    let with = |height: f64, lean: f64| Frame {
+        pivot,
+        height,
+        lean,
         ..frame
     };
     let cost = |f: &Frame| -> f32 {
@@ -927,20 +986,43 @@ fn stretch(frame: Frame, samples: &[[f64; 2]], distances: &DistanceMap) -> Frame
             .sum()
     };
     let mut best = (cost(&frame), frame);
-    // Heights from 0.75 to 2 times the template's: lower, a long load bed
-    // or bonnet line can pass for the roof; cars are rarely that low.
-    for hi in 0..=25 {
-        let h = 0.75 + 0.05 * hi as f64;
-        for si in -5..=5 {
-            let f = with(h, 0.05 * si as f64);
+    // Upper part 0.45 to 2.5 times the template's height: at 0.45 the
+    // template's roof is at a convertible's windscreen top; lower, a load
+    // bed or bonnet line could pass for the roof.
+    let heights = || (0..=41).map(|k| 0.45 + 0.05 * k as f64);
+    let leans = || (-5..=5).map(|k| 0.05 * k as f64);
+    for h in heights() {
+        for s in leans() {
+            let f = with(h, s);
             let c = cost(&f);
             if c < best.0 {
                 best = (c, f);
             }
         }
     }
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        let row: Vec<String> = heights()
+            .map(|h| {
+                let m = leans()
+                    .map(|s| cost(&with(h, s)))
+                    .fold(f32::INFINITY, f32::min);
+                format!("{h:.2}:{:.0}", m / 1000.0)
+            })
+            .collect();
+        eprintln!(
+            "stretch u={:?}: height {:.2} lean {:.2}; cost/1000 by height {}",
+            frame.u.map(f64::round),
+            best.1.height,
+            best.1.lean,
+            row.join(" ")
+        );
+    }
     best.1
 }
+
+/// Height of a wheel arch's top above the wheel centre, in tyre radii:
+/// the template below it is not stretched ([`stretch`]).
+const ARCH_TOP: f64 = 1.25;
 
 /// Place the template by `frame`, register it, and trace every curve.
 fn place(
@@ -964,11 +1046,13 @@ fn place(
             dirs.push([d.x, d.y]);
         }
     }
-    if matches!(anchor, AnchorFound::Wheels(_)) {
+    if let (AnchorFound::Wheels(_), Anchor::Wheels { radius, .. }) = (anchor, &template.anchor) {
         // The wheels fix position, size and tilt; products still differ
-        // in height and lean (a sketch's tall cabin, a low sports car).
-        // Search those two by chamfer distance before the non-rigid step.
-        frame = stretch(frame, &samples, distances);
+        // in height and lean above their arches (a sketch's tall cabin, a
+        // low sports car). Search those two by chamfer distance before the
+        // non-rigid step.
+        let pivot = -ARCH_TOP * radius;
+        frame = stretch(frame, pivot, &samples, distances);
     }
     let mut y0: Vec<[f64; 2]> = samples.iter().map(|&p| frame.apply(p)).collect();
     let mut anchors = Vec::new();
@@ -1001,14 +1085,10 @@ fn place(
             [0.0, 0.0]
         }
     };
-    let mut ty: Vec<[f64; 2]> = dirs
+    let mut ty: Vec<[f64; 2]> = samples
         .iter()
-        .map(|d| {
-            unit([
-                d[0] * frame.u[0] + d[1] * frame.v[0],
-                d[0] * frame.u[1] + d[1] * frame.v[1],
-            ])
-        })
+        .zip(&dirs)
+        .map(|(&p, &d)| unit(frame.direction(p, d)))
         .collect();
     ty.resize(y0.len(), [0.0, 0.0]);
     let xs: Vec<[f64; 2]> = sparse.iter().map(|e| e.pos).collect();
@@ -1116,10 +1196,22 @@ mod tests {
     /// black, its tyres filled dark with light rims, front wheel on the
     /// left, wheelbase 700 px.
     fn drawing_of(t: &Template) -> Image {
+        drawing_lifted(t, |p| p)
+    }
+
+    /// Where [`drawing_lifted`] puts template point `p`, image pixels.
+    const DRAWN: (f32, f32, f32) = (700.0, 330.0, 560.0);
+
+    /// The template's curves drawn in ink, its control points moved by
+    /// `lift` (template frame), and its wheels as discs with rims.
+    fn drawing_lifted(t: &Template, lift: impl Fn([f64; 2]) -> [f64; 2]) -> Image {
         use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
-        let (l, x0, y0) = (700.0f32, 330.0f32, 560.0f32);
+        let (l, x0, y0) = DRAWN;
         let (w, h) = (1400u32, 720u32);
-        let at = |p: restyle_sdk::Point| (x0 + p.x as f32 * l, y0 + p.y as f32 * l);
+        let at = |p: restyle_sdk::Point| {
+            let [x, y] = lift([p.x, p.y]);
+            (x0 + x as f32 * l, y0 + y as f32 * l)
+        };
         let mut pix = Pixmap::new(w, h).unwrap();
         pix.fill(Color::WHITE);
         let mut ink = Paint::default();
@@ -1187,6 +1279,86 @@ mod tests {
             assert!(d.ranking[0].1 >= d.ranking[1].1);
             assert_eq!(d.front_is, Some("left"));
         }
+    }
+
+    #[test]
+    fn a_stretched_frame_moves_the_cabin_and_keeps_the_arches() {
+        let f = Frame {
+            pivot: -0.15,
+            height: 2.0,
+            lean: 0.1,
+            ..Frame::affine([100.0, 500.0], [400.0, 0.0], [0.0, 400.0])
+        };
+        // Below the pivot (an arch, the rocker): the affine frame alone.
+        assert_eq!(f.apply([0.14, -0.1]), [156.0, 460.0]);
+        assert_eq!(f.apply([0.5, 0.02]), [300.0, 508.0]);
+        // Above: twice as far above the pivot, leaned by 0.1 of that.
+        let roof = f.apply([0.5, -0.45]);
+        assert!(dist(roof, [288.0, 200.0]) < 1e-9, "{roof:?}");
+        // Directions follow: a vertical one above the pivot leans and
+        // doubles; below it is unchanged.
+        assert_eq!(f.direction([0.5, -0.3], [0.0, -1.0]), [-40.0, -800.0]);
+        assert_eq!(f.direction([0.5, 0.0], [0.0, -1.0]), [0.0, -400.0]);
+    }
+
+    #[test]
+    fn a_tall_cabin_over_round_arches_is_found_at_its_height() {
+        // A sketch's proportions: everything above the arches 1.6 times
+        // the template's height (the cartoon sedan's cabin is about that),
+        // the arches and sills as they are. The roof must be found on the
+        // drawn roof, not on a line below it.
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let Anchor::Wheels { radius, .. } = car.anchor else {
+            panic!("a wheel-anchored template")
+        };
+        let pivot = -ARCH_TOP * radius;
+        let tall = |p: [f64; 2]| {
+            if p[1] < pivot {
+                [p[0], pivot + 1.6 * (p[1] - pivot)]
+            } else {
+                p
+            }
+        };
+        let d = detect(
+            &drawing_lifted(&car, tall),
+            &car,
+            &Options::default(),
+            &Host::detached(),
+        );
+        let roof = d
+            .curves
+            .iter()
+            .find(|c| c.id == "roof_line")
+            .expect("a roof line");
+        let (l, x0, y0) = DRAWN;
+        let drawn: Vec<[f64; 2]> = car
+            .curves
+            .iter()
+            .find(|c| c.label == "roof_line")
+            .unwrap()
+            .chain()
+            .sample_by_arc_step(0.01)
+            .iter()
+            .map(|s| {
+                let [x, y] = tall([s.point.x, s.point.y]);
+                [x0 as f64 + x * l as f64, y0 as f64 + y * l as f64]
+            })
+            .collect();
+        let found = roof.source.sample_by_arc_step(5.0);
+        let mean = found
+            .iter()
+            .map(|s| {
+                let q = [s.point.x, s.point.y];
+                drawn
+                    .iter()
+                    .map(|&p| dist(p, q))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum::<f64>()
+            / found.len() as f64;
+        // The drawn roof is 137 px above where the unstretched template
+        // puts it; within a few px means found at its height.
+        assert!(mean < 6.0, "roof {mean:.1} px from the drawn one");
     }
 
     #[test]

@@ -18,10 +18,12 @@
 //! 4. [`hough`]: wheels by a gradient-directed circle Hough transform and
 //!    the car's priors (wheel-anchored templates); box-anchored templates
 //!    use the object's silhouette box instead ([`detect`]).
-//! 5. [`register`]: the template placed by its anchor, then moved onto the
-//!    edge points by non-rigid CPD held at the anchor points.
+//! 5. [`register`]: the template placed by its anchor (for wheels, its part
+//!    above the arches stretched to the image's height first), then moved
+//!    onto the edge points by non-rigid CPD held at the anchor points.
 //! 6. [`select`]: per template curve, the edge run inside its search band
-//!    with the largest coverage (a dynamic programme over stations).
+//!    with the largest coverage (a dynamic programme over stations and
+//!    offsets).
 //! 7. [`fit`]: least-squares cubic Bézier chains.
 //!
 //! [`detect`] strings the stages together — stages 1–4 once, 5–7 per

@@ -4,11 +4,13 @@
 //! station the candidates are edge points of the quadric pieces inside the
 //! curve's search band (the paper's parallelogram between the registered
 //! key points) whose tangent agrees with the curve's. A dynamic programme
-//! then picks one candidate (or none) per station: covered stations are
-//! rewarded, jumps between neighbouring stations cost their square, so the
-//! result follows one edge as far as it goes — the candidate with the
-//! largest coverage of edge points, under the curve's position (band) and
-//! shape (tangent, continuity) constraints.
+//! over stations × 1-px offsets across the band then picks one candidate
+//! (or none) per station: covered stations are rewarded, moving between
+//! neighbouring stations costs the square of the offset change, which is
+//! limited across gaps as well as along edges, so the result follows one
+//! edge as far as it goes and picks up only an edge it could have run on
+//! to — the candidate with the largest coverage of edge points, under the
+//! curve's position (band) and shape (tangent, continuity) constraints.
 
 /// An edge point with the unit tangent of its quadric piece.
 #[derive(Clone, Copy, Debug)]
@@ -83,6 +85,9 @@ pub struct Traced {
 
 const STEP: f64 = 3.0;
 
+/// Largest offset change between neighbouring stations (px).
+const MAX_JUMP: f64 = 3.5;
+
 /// Resample a polyline every `step` along its length; returns positions
 /// and unit tangents.
 pub fn stations(poly: &[[f64; 2]], step: f64) -> Vec<([f64; 2], [f64; 2])> {
@@ -143,61 +148,7 @@ pub fn trace(index: &PointIndex, poly: &[[f64; 2]], band: f64, axis: Option<[f64
         offs.dedup();
         cands.push(offs);
     }
-    // DP: state k < len = that candidate, state len = no edge here.
-    const REWARD: f64 = -1.0;
-    const SWITCH: f64 = 0.4;
-    const JUMP: f64 = 0.15;
-    const MAX_JUMP: f64 = 3.5;
-    let prior = |d: f64| 0.3 * d.abs() / band;
-    let mut cost: Vec<Vec<f64>> = Vec::with_capacity(n);
-    let mut back: Vec<Vec<usize>> = Vec::with_capacity(n);
-    for (s, c) in cands.iter().enumerate() {
-        let mut row = vec![f64::INFINITY; c.len() + 1];
-        let mut from = vec![0usize; c.len() + 1];
-        if s == 0 {
-            for (k, &d) in c.iter().enumerate() {
-                row[k] = REWARD + prior(d);
-            }
-            row[c.len()] = 0.0;
-        } else {
-            let (pc, prow) = (&cands[s - 1], &cost[s - 1]);
-            let pgap = prow[pc.len()];
-            for (k, &d) in c.iter().enumerate() {
-                let mut best = (pgap + SWITCH, pc.len());
-                for (j, &e) in pc.iter().enumerate() {
-                    let jump = (d - e).abs();
-                    if jump <= MAX_JUMP {
-                        let v = prow[j] + JUMP * jump * jump;
-                        if v < best.0 {
-                            best = (v, j);
-                        }
-                    }
-                }
-                row[k] = best.0 + REWARD + prior(d);
-                from[k] = best.1;
-            }
-            let mut best = (pgap, pc.len());
-            for (j, &v) in prow[..pc.len()].iter().enumerate() {
-                if v + SWITCH < best.0 {
-                    best = (v + SWITCH, j);
-                }
-            }
-            row[c.len()] = best.0;
-            from[c.len()] = best.1;
-        }
-        cost.push(row);
-        back.push(from);
-    }
-    let mut k = (0..cost[n - 1].len())
-        .min_by(|&a, &b| cost[n - 1][a].total_cmp(&cost[n - 1][b]))
-        .unwrap_or(0);
-    let mut offset: Vec<Option<f64>> = vec![None; n];
-    for s in (0..n).rev() {
-        if k < cands[s].len() {
-            offset[s] = Some(cands[s][k]);
-        }
-        k = back[s][k];
-    }
+    let offset = choose(&cands, band);
     let covered = offset.iter().filter(|o| o.is_some()).count();
     // Gaps: offsets interpolated between covered neighbours, held at ends.
     let known: Vec<(usize, f64)> = offset
@@ -239,6 +190,88 @@ pub fn trace(index: &PointIndex, poly: &[[f64; 2]], band: f64, axis: Option<[f64
         points,
         coverage: covered as f64 / n as f64,
     }
+}
+
+/// Per station, the offset of the edge point taken, or none: the path
+/// over stations × 1-px offsets across the band that earns the most
+/// covered stations. Between neighbouring stations the offset moves by at
+/// most [`MAX_JUMP`] px and pays for it, across gaps too: a curve leaves
+/// an edge and meets the next one where it could have run on smoothly,
+/// not anywhere in the band.
+fn choose(cands: &[Vec<f64>], band: f64) -> Vec<Option<f64>> {
+    const REWARD: f64 = -1.0;
+    const SWITCH: f64 = 0.4;
+    const JUMP: f64 = 0.15;
+    let n = cands.len();
+    let half = band.ceil() as i64;
+    let width = (2 * half + 1) as usize;
+    let reach = MAX_JUMP.floor() as i64;
+    let prior = |o: i64| 0.3 * (o as f64).abs() / band;
+    // State index: offset bin × 2 (+0 on an edge, +1 in a gap).
+    let states = 2 * width;
+    let mut cost = vec![f64::INFINITY; states];
+    let mut next = vec![f64::INFINITY; states];
+    let mut back: Vec<u32> = vec![0; n * states];
+    let mut on_edge = vec![false; width];
+    let mark = |c: &[f64], on: &mut Vec<bool>| {
+        on.iter_mut().for_each(|v| *v = false);
+        for &d in c {
+            let k = d as i64 + half;
+            if (0..width as i64).contains(&k) {
+                on[k as usize] = true;
+            }
+        }
+    };
+    mark(&cands[0], &mut on_edge);
+    for k in 0..width {
+        if on_edge[k] {
+            cost[2 * k] = REWARD + prior(k as i64 - half);
+        }
+        cost[2 * k + 1] = 0.0;
+    }
+    for s in 1..n {
+        mark(&cands[s], &mut on_edge);
+        for k in 0..width {
+            let lo = (k as i64 - reach).max(0) as usize;
+            let hi = ((k as i64 + reach) as usize).min(width - 1);
+            for gap in [false, true] {
+                if !gap && !on_edge[k] {
+                    next[2 * k] = f64::INFINITY;
+                    continue;
+                }
+                let mut best = (f64::INFINITY, 0u32);
+                for j in lo..=hi {
+                    let step = JUMP * ((k as f64) - (j as f64)).powi(2);
+                    for was_gap in [false, true] {
+                        let from = 2 * j + was_gap as usize;
+                        let v = cost[from] + step + if was_gap != gap { SWITCH } else { 0.0 };
+                        if v < best.0 {
+                            best = (v, from as u32);
+                        }
+                    }
+                }
+                let here = if gap {
+                    0.0
+                } else {
+                    REWARD + prior(k as i64 - half)
+                };
+                next[2 * k + gap as usize] = best.0 + here;
+                back[s * states + 2 * k + gap as usize] = best.1;
+            }
+        }
+        std::mem::swap(&mut cost, &mut next);
+    }
+    let mut state = (0..states)
+        .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
+        .unwrap_or(1);
+    let mut offset = vec![None; n];
+    for s in (0..n).rev() {
+        if state % 2 == 0 {
+            offset[s] = Some((state / 2) as f64 - half as f64);
+        }
+        state = back[s * states + state] as usize;
+    }
+    offset
 }
 
 /// Distance (px, chamfer 3-4 approximation of Euclidean) from every pixel
@@ -350,5 +383,35 @@ mod tests {
             "{:?}",
             &t.points[..5]
         );
+    }
+
+    #[test]
+    fn a_trace_does_not_leap_across_a_gap_onto_another_edge() {
+        // Edge A at y = 200 stops at x = 250; after a gap of eight
+        // stations it runs on as C at y = 203. B at y = 235 fills the gap,
+        // inside the band around the guess at y = 215 too. Reaching B from
+        // A, or C from B, means a step of 32–35 px, more than the trace
+        // may drift over the gap: it takes A and C and leaves B out.
+        let mut pts = Vec::new();
+        let mut edge = |x: std::ops::RangeInclusive<i32>, y: f64| {
+            for x in x {
+                pts.push(EdgePoint {
+                    pos: [x as f64, y],
+                    tangent: [1.0, 0.0],
+                });
+            }
+        };
+        edge(100..=250, 200.0);
+        edge(253..=274, 235.0);
+        edge(277..=376, 203.0);
+        let index = PointIndex::new(pts, 500.0, 400.0);
+        let t = trace(&index, &[[100.0, 215.0], [376.0, 215.0]], 22.0, None);
+        assert!(
+            t.points.iter().all(|p| p[1] < 204.0),
+            "{:?}",
+            t.points.iter().find(|p| p[1] >= 204.0)
+        );
+        assert!(t.points.first().unwrap()[0] < 102.0);
+        assert!(t.points.last().unwrap()[0] > 372.0);
     }
 }
