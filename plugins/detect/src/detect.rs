@@ -1311,14 +1311,12 @@ mod tests {
         let Anchor::Wheels { radius, .. } = car.anchor else {
             panic!("a wheel-anchored template")
         };
-        let pivot = -ARCH_TOP * radius;
-        let tall = |p: [f64; 2]| {
-            if p[1] < pivot {
-                [p[0], pivot + 1.6 * (p[1] - pivot)]
-            } else {
-                p
-            }
+        let stretched = Frame {
+            pivot: -ARCH_TOP * radius,
+            height: 1.6,
+            ..Frame::affine([0.0; 2], [1.0, 0.0], [0.0, 1.0])
         };
+        let tall = |p: [f64; 2]| stretched.lifted(p);
         let d = detect(
             &drawing_lifted(&car, tall),
             &car,

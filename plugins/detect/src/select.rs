@@ -85,8 +85,9 @@ pub struct Traced {
 
 const STEP: f64 = 3.0;
 
-/// Largest offset change between neighbouring stations (px).
-const MAX_JUMP: f64 = 3.5;
+/// Largest offset change between neighbouring stations (px; offsets are
+/// whole pixels, as the 3.5 px of the programme before allowed).
+const MAX_JUMP: i64 = 3;
 
 /// Resample a polyline every `step` along its length; returns positions
 /// and unit tangents.
@@ -205,7 +206,6 @@ fn choose(cands: &[Vec<f64>], band: f64) -> Vec<Option<f64>> {
     let n = cands.len();
     let half = band.ceil() as i64;
     let width = (2 * half + 1) as usize;
-    let reach = MAX_JUMP.floor() as i64;
     let prior = |o: i64| 0.3 * (o as f64).abs() / band;
     // State index: offset bin × 2 (+0 on an edge, +1 in a gap).
     let states = 2 * width;
@@ -232,8 +232,8 @@ fn choose(cands: &[Vec<f64>], band: f64) -> Vec<Option<f64>> {
     for s in 1..n {
         mark(&cands[s], &mut on_edge);
         for k in 0..width {
-            let lo = (k as i64 - reach).max(0) as usize;
-            let hi = ((k as i64 + reach) as usize).min(width - 1);
+            let lo = (k as i64 - MAX_JUMP).max(0) as usize;
+            let hi = ((k as i64 + MAX_JUMP) as usize).min(width - 1);
             for gap in [false, true] {
                 if !gap && !on_edge[k] {
                     next[2 * k] = f64::INFINITY;
