@@ -14,7 +14,9 @@
 //!   chain — pixels (8/16-bit, gray/RGB/RGBA), labelled curves with source and
 //!   target shapes, aux inputs, meta — and the curves file format.
 //! - [`geometry`]: cubic Bézier chains (evaluate, derivative, arc length,
-//!   sampling at an arc step, bounding box), compiled into each plugin.
+//!   sampling at an arc step, bounding box), compiled into each plugin;
+//!   [`joints`]: which curve ends meet and moving them together, so every
+//!   editor keeps lines that met, met.
 //! - [`template`]: product templates (key points and key curves in a
 //!   normalised frame, and how it anchors to an image), read and checked;
 //!   [`paths`] says where plugins and templates are looked for.
@@ -47,6 +49,7 @@ pub mod document;
 pub mod ffi;
 pub mod geometry;
 pub mod image;
+pub mod joints;
 pub mod paths;
 pub mod plugin;
 pub mod template;

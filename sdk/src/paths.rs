@@ -54,13 +54,37 @@ pub fn files_with_suffix(dir: &Path, suffix: &str) -> Vec<PathBuf> {
     files
 }
 
+/// Suffix of the editing-rules files that sit beside templates
+/// (`car-side.rules.json`); they are not templates.
+pub const RULES_SUFFIX: &str = ".rules.json";
+
+/// The template files in `dir`: `.json` files that are not rules files.
+pub fn template_files(dir: &Path) -> Vec<PathBuf> {
+    files_with_suffix(dir, ".json")
+        .into_iter()
+        .filter(|p| {
+            !p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.ends_with(RULES_SUFFIX))
+        })
+        .collect()
+}
+
+/// Every editing-rules file on the template path, in search order.
+pub fn rules_files() -> Vec<PathBuf> {
+    search_path(TEMPLATE_PATH_VAR, "templates")
+        .iter()
+        .flat_map(|d| files_with_suffix(d, RULES_SUFFIX))
+        .collect()
+}
+
 /// Every readable template file in `dirs`, in search order (an id may
 /// come twice: the first wins), and one message per file that is not a
 /// template, naming the file and the field.
 pub fn read_templates(dirs: &[PathBuf]) -> (Vec<(Template, PathBuf)>, Vec<String>) {
     let (mut found, mut skipped): (Vec<(Template, PathBuf)>, Vec<String>) = Default::default();
     for dir in dirs {
-        for path in files_with_suffix(dir, ".json") {
+        for path in template_files(dir) {
             match Template::from_path(&path) {
                 Ok(t) => found.push((t, path)),
                 Err(e) => skipped.push(format!("skipped {e}")),
@@ -92,7 +116,7 @@ pub fn find_template(id_or_path: &str) -> Result<(Template, PathBuf), String> {
     }
     let dirs = search_path(TEMPLATE_PATH_VAR, "templates");
     for dir in &dirs {
-        for path in files_with_suffix(dir, ".json") {
+        for path in template_files(dir) {
             // Cheap pre-check so an unrelated broken file does not hide the
             // one asked for; the matching file is then read in full.
             let Ok(text) = std::fs::read_to_string(&path) else {

@@ -90,6 +90,10 @@ pub struct TemplateCurve {
     /// What detection may assume.
     #[serde(default)]
     pub constraints: Constraints,
+    /// A curve detection does not look for (yet): it names a label that
+    /// editing rules and hand-made curves files may use (light contours).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub optional: bool,
 }
 
 impl TemplateCurve {
@@ -286,7 +290,8 @@ mod tests {
         let mut n = 0;
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "json") {
+            let name = p.file_name().unwrap().to_str().unwrap();
+            if name.ends_with(".json") && !name.ends_with(crate::paths::RULES_SUFFIX) {
                 Template::from_path(&p).unwrap();
                 n += 1;
             }

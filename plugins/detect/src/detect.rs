@@ -238,6 +238,17 @@ pub fn detect_any(
     opts: &Options,
     host: &Host<'_>,
 ) -> Detection {
+    // Optional curves (light contours) name labels for editing rules and
+    // hand-made curves files; detection does not look for them yet.
+    let templates: Vec<Template> = templates
+        .iter()
+        .map(|t| {
+            let mut t = t.clone();
+            t.curves.retain(|c| !c.optional);
+            t
+        })
+        .collect();
+    let templates = templates.as_slice();
     let mut clock = Clock {
         last: Instant::now(),
         timings: Vec::new(),
