@@ -5,8 +5,11 @@
 //!   templates to `target/<profile>/templates/`, where `restyle` finds them
 //!   next to its executable. Test fixture plugins go to
 //!   `target/<profile>/test-plugins/`, which the host never searches.
-//! - `demo`: stage a release build and run the README's main job: warp the
-//!   bundled car so its roof line drops, with an overlay view before and after.
+//! - `demo`: stage a release build and run the README's main job on the
+//!   bundled car: `detect → semantic (sportiness 0.6) → warp` through
+//!   `docs/samples/sportier.toml`, with an overlay view before and after.
+//! - `gallery`: stage a release build and make the figures of
+//!   `docs/semantic.md` and `docs/semantic-rules.md` (`docs/semantic/`).
 //! - `test [ARGS]`: stage a debug build and run every test of the workspace.
 
 use std::path::{Path, PathBuf};
@@ -131,7 +134,6 @@ fn demo() -> Result<(), String> {
     let root = root();
     let samples = root.join("docs/samples");
     let image = samples.join("skoda-hatchback-side.png");
-    let curves = samples.join("skoda-hatchback-side.curves.json");
     let demo = target_dir().join("demo");
     let restyle = || Command::new(out.join("restyle"));
     // `restyle apply overlay IN --curves CURVES [extra] -o OUT`.
@@ -146,48 +148,62 @@ fn demo() -> Result<(), String> {
             .arg(output);
         run(&mut c)
     };
-    let before = demo.join("before-overlay.png");
-    let warped = demo.join("warped.png");
-    let warped_curves = demo.join("warped.curves.json");
-    let after = demo.join("after-overlay.png");
-    overlay(&image, &curves, &[], &before)?;
+    // The main job, exactly as a user runs it: detect → semantic → warp.
+    let sportier = demo.join("sportier.png");
+    let sportier_curves = demo.join("sportier.curves.json");
     run(restyle()
         .arg("-v")
-        .arg("apply")
-        .arg("warp")
+        .arg("run")
+        .arg(samples.join("sportier.toml"))
+        .arg(&image)
+        .arg("-o")
+        .arg(&sportier)
+        .arg("--save-curves")
+        .arg(&sportier_curves))?;
+    overlay(
+        &sportier,
+        &sportier_curves,
+        &["show=source"],
+        &demo.join("after-overlay.png"),
+    )?;
+    // The same first two steps on their own, to draw the detected lines
+    // (blue) with the targets semantic gave them (green).
+    let detected = demo.join("detected.curves.json");
+    let edited = demo.join("edited.curves.json");
+    run(restyle()
+        .args(["apply", "detect"])
+        .arg(&image)
+        .arg("-o")
+        .arg(demo.join("detected.png"))
+        .arg("--save-curves")
+        .arg(&detected))?;
+    run(restyle()
+        .args(["apply", "semantic"])
         .arg(&image)
         .arg("--curves")
-        .arg(&curves)
-        .arg("--save-curves")
-        .arg(&warped_curves)
+        .arg(&detected)
+        .args(["character=sportiness", "amount=0.6"])
         .arg("-o")
-        .arg(&warped))?;
-    overlay(&warped, &warped_curves, &[], &after)?;
-    // Detection on the same photo: the curves it finds, drawn.
-    let detected = demo.join("detected.png");
-    let detected_curves = demo.join("detected.curves.json");
-    let detected_overlay = demo.join("detected-overlay.png");
-    run(restyle()
-        .arg("apply")
-        .arg("detect")
-        .arg(&image)
+        .arg(demo.join("edited.png"))
         .arg("--save-curves")
-        .arg(&detected_curves)
-        .arg("-o")
-        .arg(&detected))?;
-    overlay(
-        &detected,
-        &detected_curves,
-        &["show=source"],
-        &detected_overlay,
-    )?;
-    println!("before, with its curves:  {}", before.display());
-    println!("warped (roof lowered):    {}", warped.display());
-    println!("after, with its curves:   {}", after.display());
+        .arg(&edited))?;
+    let before = demo.join("before-overlay.png");
+    overlay(&image, &edited, &[], &before)?;
     println!(
-        "detected character lines: {} ({})",
-        detected_overlay.display(),
-        detected_curves.display()
+        "sportier (detect → semantic sportiness 0.6 → warp): {}",
+        sportier.display()
+    );
+    println!(
+        "before: detected lines blue, their new targets green: {}",
+        before.display()
+    );
+    println!(
+        "after, with its lines:   {}",
+        demo.join("after-overlay.png").display()
+    );
+    println!(
+        "what each rule measured: meta.semantic in {}",
+        sportier_curves.display()
     );
     Ok(())
 }
@@ -197,10 +213,16 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("stage") => stage(args.iter().any(|a| a == "--release")).map(|_| ()),
         Some("demo") => demo(),
+        Some("gallery") => stage(true).and_then(|_| {
+            run(cargo().args(["run", "--release", "-p", "restyle-semantic-gallery"]))
+        }),
         Some("test") => {
             stage(false).and_then(|_| run(cargo().args(["test", "--workspace"]).args(&args[1..])))
         }
-        _ => Err("usage: cargo xtask (stage [--release] | demo | test [cargo test args])".into()),
+        _ => Err(
+            "usage: cargo xtask (stage [--release] | demo | gallery | test [cargo test args])"
+                .into(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

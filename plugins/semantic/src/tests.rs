@@ -444,3 +444,44 @@ fn bundled_rules_cover_every_row_of_table_2() {
         .collect();
     assert_eq!(counts, [5, 4, 2, 2, 4]);
 }
+
+/// The JSON Schema in docs/ names the measures and required fields the
+/// reader knows.
+#[test]
+fn the_schema_matches_the_reader() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/rules.schema.json");
+    let schema: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let rule =
+        &schema["properties"]["characters"]["additionalProperties"]["properties"]["rules"]["items"];
+    let measures: Vec<&str> = rule["properties"]["measure"]["enum"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(measures, rules::MEASURES.map(|(n, _)| n));
+    let required: Vec<&str> = rule["required"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(required, ["row", "measure", "direction", "strength"]);
+    let top: Vec<&str> = schema["required"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(top, ["format", "id", "templates", "characters"]);
+    // Each top-level required field really is required by the reader.
+    let t = rules::known_templates();
+    let full: Value = serde_json::from_str(MINI).unwrap();
+    for key in top {
+        let mut v = full.clone();
+        v.as_object_mut().unwrap().remove(key);
+        let e = RulesFile::from_json(&v.to_string(), "x.rules.json", &t).unwrap_err();
+        assert!(e.contains(key), "{key}: {e}");
+    }
+}
