@@ -142,7 +142,8 @@ pub fn find_joints(chains: &[BezierChain], tolerance: f64) -> Vec<Joint> {
             });
         }
     }
-    // Union-find over ends.
+    // Union-find over ends; candidates by a sweep along x, so many curves
+    // cost n log n, not n².
     let mut parent: Vec<usize> = (0..ends.len()).collect();
     fn root(parent: &mut [usize], mut i: usize) -> usize {
         while parent[i] != i {
@@ -151,13 +152,15 @@ pub fn find_joints(chains: &[BezierChain], tolerance: f64) -> Vec<Joint> {
         }
         i
     }
-    for i in 0..ends.len() {
-        for j in i + 1..ends.len() {
-            let (a, b) = (ends[i], ends[j]);
-            if a.point(&chains[a.curve])
-                .distance(b.point(&chains[b.curve]))
-                <= tolerance
-            {
+    let at: Vec<Point> = ends.iter().map(|e| e.point(&chains[e.curve])).collect();
+    let mut order: Vec<usize> = (0..ends.len()).collect();
+    order.sort_by(|&a, &b| at[a].x.total_cmp(&at[b].x));
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if at[j].x - at[i].x > tolerance {
+                break;
+            }
+            if at[i].distance(at[j]) <= tolerance {
                 let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
                 parent[ri] = rj;
             }
@@ -198,7 +201,21 @@ pub fn move_joint(chains: &mut [BezierChain], joint: &Joint, to: Point) {
 /// every curve there was edited, both turn to their mean direction). Handle
 /// lengths are kept.
 pub fn follow(before: &[BezierChain], after: &mut [BezierChain], edited: &[bool]) {
-    for joint in find_joints(before, JOINT_TOLERANCE) {
+    follow_at(&find_joints(before, JOINT_TOLERANCE), before, after, edited);
+}
+
+/// [`follow`] with the joints of `before` already found (an editor that
+/// tries many edits of the same curves finds them once).
+pub fn follow_at(
+    joints: &[Joint],
+    before: &[BezierChain],
+    after: &mut [BezierChain],
+    edited: &[bool],
+) {
+    for joint in joints {
+        if !joint.ends.iter().any(|e| edited[e.curve]) {
+            continue;
+        }
         // How far the edited ends moved; the others follow by their mean,
         // each keeping its own (sub-tolerance) offset.
         let moved: Vec<Point> = joint

@@ -260,9 +260,13 @@ impl<'a> Editor<'a> {
         }
     }
 
+    /// `before ± amount × strength`, held inside the measure's range; a
+    /// value already past the end it is asked to move towards stays.
     fn wanted(rule: &Rule, before: f64, amount: f64) -> f64 {
         let (lo, hi) = rule.measure.bounds();
-        (before + rule.direction.sign() * amount * rule.strength).clamp(lo, hi)
+        let step = rule.direction.sign() * amount * rule.strength;
+        let w = (before + step).clamp(lo, hi);
+        if (w - before) * step < 0.0 { before } else { w }
     }
 
     fn apply_to_curve(&mut self, source: &str, rule: &Rule, label: &str, amount: f64) {
@@ -313,7 +317,7 @@ impl<'a> Editor<'a> {
 
     /// Put joints back together after edits and keep pinned curves pinned.
     fn follow(&self, mut cand: Vec<BezierChain>, edited: &[bool]) -> Vec<BezierChain> {
-        joints::follow(&self.shapes, &mut cand, edited);
+        joints::follow_at(self.base.joints(), &self.shapes, &mut cand, edited);
         for (i, f) in self.fixed.iter().enumerate() {
             if *f {
                 cand[i] = self.shapes[i].clone();

@@ -14,6 +14,9 @@ use crate::car::{Car, samples};
 /// result is checked.
 pub struct Baseline {
     joints: Vec<Joint>,
+    /// Each curve at the start, and as a polyline (for curves a rule leaves).
+    start: Vec<BezierChain>,
+    polys: Vec<Poly>,
     smooth: Vec<(End, End)>,
     /// Pairs of curves that crossed or touched (within 1 px) at the start.
     touching: HashSet<(usize, usize)>,
@@ -80,6 +83,12 @@ fn moved_inside_tyre(from: &BezierChain, to: &BezierChain, car: &Car) -> Option<
 struct Poly {
     pts: Vec<Point>,
     boxes: Vec<(Point, Point)>,
+    /// The whole polyline's box.
+    bbox: (Point, Point),
+}
+
+fn apart(a: &(Point, Point), b: &(Point, Point), tol: f64) -> bool {
+    a.0.x > b.1.x + tol || b.0.x > a.1.x + tol || a.0.y > b.1.y + tol || b.0.y > a.1.y + tol
 }
 
 const CHUNK: usize = 8;
@@ -101,8 +110,14 @@ impl Poly {
                 }
                 (lo, hi)
             })
-            .collect();
-        Poly { pts, boxes }
+            .collect::<Vec<(Point, Point)>>();
+        let bbox = boxes.iter().fold(boxes[0], |acc, b| {
+            (
+                Point::new(acc.0.x.min(b.0.x), acc.0.y.min(b.0.y)),
+                Point::new(acc.1.x.max(b.1.x), acc.1.y.max(b.1.y)),
+            )
+        });
+        Poly { pts, boxes, bbox }
     }
 }
 
@@ -126,13 +141,12 @@ fn crosses(a: Point, b: Point, c: Point, d: Point) -> bool {
 
 /// Whether two polylines cross, or come within `tol` px of each other.
 fn meet(p: &Poly, q: &Poly, tol: f64) -> bool {
+    if apart(&p.bbox, &q.bbox, tol) {
+        return false;
+    }
     for (i, bp) in p.boxes.iter().enumerate() {
         for (j, bq) in q.boxes.iter().enumerate() {
-            if bp.0.x > bq.1.x + tol
-                || bq.0.x > bp.1.x + tol
-                || bp.0.y > bq.1.y + tol
-                || bq.0.y > bp.1.y + tol
-            {
+            if apart(bp, bq, tol) {
                 continue;
             }
             let si = i * CHUNK..((i + 1) * CHUNK).min(p.pts.len() - 1);
@@ -176,6 +190,8 @@ impl Baseline {
         let clearance = polys.iter().map(|p| clearance(&p.pts, car)).collect();
         Baseline {
             joints,
+            start: shapes.to_vec(),
+            polys,
             smooth,
             touching,
             clearance,
@@ -273,10 +289,11 @@ impl Baseline {
                 if changed[j] && j < i {
                     continue;
                 }
-                let q = polys[j]
-                    .as_ref()
-                    .map(|q| meet(p, q, 0.0))
-                    .unwrap_or_else(|| meet(p, &Poly::new(samples(other)), 0.0));
+                let q = match &polys[j] {
+                    Some(q) => meet(p, q, 0.0),
+                    None if *other == self.start[j] => meet(p, &self.polys[j], 0.0),
+                    None => meet(p, &Poly::new(samples(other)), 0.0),
+                };
                 if q {
                     return Err(format!("`{}` would cross `{}`", name(i), name(j)));
                 }

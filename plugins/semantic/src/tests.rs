@@ -485,3 +485,87 @@ fn the_schema_matches_the_reader() {
         assert!(e.contains(key), "{key}: {e}");
     }
 }
+
+#[test]
+fn a_measure_already_past_its_end_is_not_pushed_back() {
+    // The shoulder line lowered through the front arch's top: they cross, the
+    // gap is negative, and "tangent" (gap decreasing) has nothing to do; the
+    // gap must not be pulled back to 0 by lowering the arch.
+    let mut doc = car_document();
+    let sh = doc
+        .curves
+        .iter_mut()
+        .find(|c| c.label == "shoulder_line")
+        .unwrap();
+    for p in sh.source.points_mut() {
+        p.y += 40.0;
+    }
+    let p = params(&[("character", "sportiness".into()), ("amount", 1.0.into())]);
+    let d = edit_document(doc.clone(), &p, &files(), &Host::detached()).unwrap();
+    let gap_row = "accent line tangent to the over-wheel-arch";
+    for e in applied(&d).iter().filter(|e| e["row"] == gap_row) {
+        assert!(e["after"].as_f64() <= e["before"].as_f64(), "{e}");
+    }
+    assert!(
+        skipped(&d)
+            .iter()
+            .any(|v| v["row"] == gap_row && v["label"] == "wheel_arch_front"),
+        "{:?}",
+        skipped(&d)
+    );
+}
+
+#[test]
+fn hostile_documents_are_skipped_not_panicked() {
+    let mut doc = car_document();
+    // A zero-length roof, a closed windshield, a belt far off the image,
+    // wheels that are not wheels.
+    let p = Point::new(600.0, 100.0);
+    doc.curves
+        .iter_mut()
+        .find(|c| c.label == "roof_line")
+        .unwrap()
+        .source = BezierChain::new(vec![p; 4]).unwrap();
+    let ws = doc
+        .curves
+        .iter_mut()
+        .find(|c| c.label == "windshield_line")
+        .unwrap();
+    let s = ws.source.start();
+    ws.source = BezierChain::new(vec![
+        s,
+        s + Point::new(30.0, -40.0),
+        s + Point::new(60.0, 0.0),
+        s,
+    ])
+    .unwrap();
+    for c in doc.curves.iter_mut().filter(|c| c.label == "belt_line") {
+        for q in c.source.points_mut() {
+            q.x *= 1e7;
+        }
+    }
+    for wheels in [
+        serde_json::json!("not a list"),
+        serde_json::json!([{"cx": "a", "cy": 1, "r": 2}, {"cx": 1, "cy": 1, "r": -3}]),
+        serde_json::json!([{"cx": 300, "cy": 380, "r": 1e300}, {"cx": 900, "cy": 380, "r": 69}]),
+        serde_json::json!([{"cx": 300, "cy": 380, "r": 69}, {"cx": 300, "cy": 380, "r": 69}]),
+    ] {
+        doc.meta.insert("wheels".into(), wheels.clone());
+        for ch in CHARACTERS {
+            for (k, v) in [
+                ("amount", 1.0),
+                ("rear_overhang", -30.0),
+                ("roof_height", 20.0),
+                ("windshield_slope", -20.0),
+                ("wheelbase_angle", 10.0),
+            ] {
+                let mut given = vec![("character", Value::from(ch))];
+                given.push((k, v.into()));
+                let p = params(&given);
+                let d = edit_document(doc.clone(), &p, &files(), &Host::detached())
+                    .unwrap_or_else(|e| panic!("{ch} {k} with wheels {wheels}: {e}"));
+                restyle_sdk::curves::validate_curves(&d.curves).unwrap();
+            }
+        }
+    }
+}
