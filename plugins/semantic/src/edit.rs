@@ -244,14 +244,15 @@ impl<'a> Editor<'a> {
         })
     }
 
-    /// The knob's range (either sign) for an edit of `c`.
-    fn knob_range(&self, m: Measure, c: &BezierChain) -> f64 {
+    /// The knob's range (either sign) for an edit; `chord` is the edited
+    /// curve's chord length (per-curve edits).
+    fn knob_range(&self, m: Measure, chord: f64) -> f64 {
         match m {
             Measure::Tension | Measure::Sharpness => 2.5f64.ln(),
             Measure::Crown | Measure::Convexity | Measure::GapBelow => 0.5,
             Measure::Acceleration => 0.3,
             Measure::Roundness | Measure::BackTurning | Measure::CurvatureJump => 1.0,
-            Measure::Slope => c.start().distance(c.end()),
+            Measure::Slope => chord,
             Measure::Wedge => 20f64.to_radians(),
             Measure::RearOverhang | Measure::FrontOverhang => {
                 0.5 * self.car.wheelbase().unwrap_or(self.car.length)
@@ -298,7 +299,7 @@ impl<'a> Editor<'a> {
             to_end: measure::acceleration(&c0).is_none_or(|a| a.1),
         };
         let wanted = Self::wanted(rule, before, amount);
-        let kmax = self.knob_range(rule.measure, &c0);
+        let kmax = self.knob_range(rule.measure, c0.start().distance(c0.end()));
         let outcome = {
             let eval = |k: f64| -> Option<(Vec<BezierChain>, f64)> {
                 let edited = self.edit_curve(rule, &c0, k, aux)?;
@@ -401,7 +402,7 @@ impl<'a> Editor<'a> {
         };
         let before = (g.measure)(&self.shapes);
         let wanted = Self::wanted(rule, before, amount);
-        let kmax = self.knob_range(rule.measure, &self.shapes[0]);
+        let kmax = self.knob_range(rule.measure, 0.0);
         let outcome = {
             let eval = |k: f64| {
                 let cand = (g.edit)(&self.shapes, k);
@@ -518,22 +519,9 @@ impl<'a> Editor<'a> {
         let fixed = self.fixed.clone();
         Ok(Global {
             measure: Box::new(move |shapes: &[BezierChain]| tip(shapes) / wb * 100.0),
-            edit: Box::new(move |shapes: &[BezierChain], k: f64| {
-                shapes
-                    .iter()
-                    .zip(&fixed)
-                    .map(|(c, f)| {
-                        if *f {
-                            return c.clone();
-                        }
-                        let mut c = c.clone();
-                        for p in c.points_mut() {
-                            let t = ((along(*p) - arch_end) / (tip0 - arch_end)).clamp(0.0, 1.0);
-                            *p = *p + dir * (k * t);
-                        }
-                        c
-                    })
-                    .collect()
+            edit: field(fixed, move |p, k| {
+                let t = ((along(p) - arch_end) / (tip0 - arch_end)).clamp(0.0, 1.0);
+                p + dir * (k * t)
             }),
         })
     }
@@ -574,22 +562,9 @@ impl<'a> Editor<'a> {
             measure: Box::new(move |shapes: &[BezierChain]| {
                 (ground - measure::top(&shapes[roof]).y) / height * 100.0
             }),
-            edit: Box::new(move |shapes: &[BezierChain], k: f64| {
-                shapes
-                    .iter()
-                    .zip(&fixed)
-                    .map(|(c, f)| {
-                        if *f {
-                            return c.clone();
-                        }
-                        let mut c = c.clone();
-                        for p in c.points_mut() {
-                            let t = ((base - p.y) / (base - top)).clamp(0.0, 1.0);
-                            p.y -= k * t;
-                        }
-                        c
-                    })
-                    .collect()
+            edit: field(fixed, move |p, k| {
+                let t = ((base - p.y) / (base - top)).clamp(0.0, 1.0);
+                Point::new(p.x, p.y - k * t)
             }),
         })
     }
@@ -608,6 +583,26 @@ struct Aux {
 struct Global {
     measure: Box<MeasureAll>,
     edit: Box<EditAll>,
+}
+
+/// An edit that moves every control point of every curve not pinned by a
+/// displacement field (continuous, so curves that met still meet).
+fn field(fixed: Vec<bool>, f: impl Fn(Point, f64) -> Point + 'static) -> Box<EditAll> {
+    Box::new(move |shapes: &[BezierChain], k: f64| {
+        shapes
+            .iter()
+            .zip(&fixed)
+            .map(|(c, pinned)| {
+                let mut c = c.clone();
+                if !pinned {
+                    for p in c.points_mut() {
+                        *p = f(*p, k);
+                    }
+                }
+                c
+            })
+            .collect()
+    })
 }
 
 /// A measure of all shapes.

@@ -53,8 +53,13 @@ pub fn moved(from: &BezierChain, to: &BezierChain) -> f64 {
 }
 
 /// The share of a tyre's radius that surely is tyre: detected radii are
-/// good to a few per cent (docs/benchmarks.md), and a wheel arch hugs the
-/// tyre's edge, so the outer tenth is left to the arch.
+/// off by up to 6.4 % on the real set (docs/benchmarks.md), and a wheel
+/// arch hugs the tyre's edge, so the outer tenth is left to the arch.
+/// Derived from that error, not fitted. Sensitivity, measured with a
+/// temporary switch over `detect → semantic` (sportiness and friendliness
+/// at 1) on the six car images of ../shared/data: arch rules held back by
+/// this check 0 / 6 / 14 of 36 and reaching ≥ 90 % 30 / 24 / 17 of 36 at
+/// 0.8 / 0.9 / 1.0 (the synthetic car's arches clear their tyres: no effect).
 const TYRE_CORE: f64 = 0.9;
 
 /// How far the part of a curve that lies inside a tyre moves, when it

@@ -568,4 +568,16 @@ fn hostile_documents_are_skipped_not_panicked() {
             }
         }
     }
+    // No curves at all.
+    let mut empty = car_document();
+    empty.curves.clear();
+    for (k, v) in [
+        ("amount", 1.0),
+        ("rear_overhang", -30.0),
+        ("roof_height", 20.0),
+    ] {
+        let p = params(&[(k, v.into())]);
+        let d = edit_document(empty.clone(), &p, &files(), &Host::detached()).unwrap();
+        assert!(d.curves.is_empty() && !skipped(&d).is_empty());
+    }
 }

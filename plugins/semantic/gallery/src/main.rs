@@ -5,7 +5,7 @@
 //!   (green) its word's rule at amount 1, drawn by `overlay`; the measures
 //!   go to `words.md`.
 //! - `<character>.png`: the bundled car after `detect → semantic → warp` at
-//!   amount −1, 0 and +1 (top to bottom), its lines drawn; the measures of
+//!   amount −1, 0 and +1 (left to right), its lines drawn; the measures of
 //!   every applied rule go to `measures.md`.
 //!
 //! Run it with `cargo xtask gallery`, which stages the release host first:
@@ -371,22 +371,23 @@ fn shrink(img: &Image, w: u32) -> Image {
     Image::new(w, h, ColorLayout::Rgb, Pixels::U8(out)).expect("sized")
 }
 
-fn stack(panels: &[Image]) -> Image {
-    let w = panels[0].width();
+/// Panels side by side, 8 px apart, on white.
+fn side_by_side(panels: &[Image]) -> Image {
     let gap = 8;
-    let h: u32 = panels.iter().map(|p| p.height()).sum::<u32>() + gap * (panels.len() as u32 - 1);
+    let h = panels.iter().map(|p| p.height()).max().unwrap_or(0);
+    let w: u32 = panels.iter().map(|p| p.width()).sum::<u32>() + gap * (panels.len() as u32 - 1);
     let mut out = vec![255u8; (w * h * 3) as usize];
-    let mut y0 = 0;
+    let mut x0 = 0usize;
     for p in panels {
         let Pixels::U8(src) = p.pixels() else {
             continue;
         };
-        let row = (w * 3) as usize;
+        let row = p.width() as usize * 3;
         for y in 0..p.height() as usize {
-            let d = (y0 as usize + y) * row;
+            let d = (y * w as usize + x0) * 3;
             out[d..d + row].copy_from_slice(&src[y * row..(y + 1) * row]);
         }
-        y0 += p.height() + gap;
+        x0 += p.width() as usize + gap as usize;
     }
     Image::new(w, h, ColorLayout::Rgb, Pixels::U8(out)).expect("sized")
 }
@@ -483,10 +484,10 @@ fn character_figures(out: &Path, sample: &Path) -> Result<String, String> {
                 .expect("string");
             }
             let img = restyle_host::imageio::read_image(&drawn).map_err(|e| e.to_string())?;
-            panels.push(shrink(&img, 800));
+            panels.push(shrink(&img, 600));
         }
         let file = out.join(format!("{character}.png"));
-        save(&file, &stack(&panels))?;
+        save(&file, &side_by_side(&panels))?;
         eprintln!("semantic-gallery: wrote {}", file.display());
     }
     std::fs::remove_dir_all(&tmp).map_err(|e| e.to_string())?;
