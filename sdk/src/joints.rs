@@ -9,6 +9,7 @@
 //! curve that ends there (each end's handle moves along, so the tangent is
 //! kept), and restore G1 after one side's handle was turned.
 
+use crate::curves::Curve;
 use crate::geometry::{BezierChain, Point};
 
 /// Ends closer than this (px) form one joint.
@@ -269,6 +270,74 @@ pub fn follow_at(
     }
 }
 
+/// Give every curve that meets a moved curve (in the sources) a target
+/// that follows it, as [`follow`] does for shapes: the ends there move with
+/// the moved ends, smooth joints stay smooth. Pinned (`fixed`) curves are
+/// left alone (see [`disagreements`]). Returns how many curves got a new
+/// target. This is `warp joints=follow`, and what the window does while a
+/// curve is dragged.
+pub fn follow_targets(curves: &mut [Curve]) -> usize {
+    let before: Vec<BezierChain> = curves.iter().map(|c| c.source.clone()).collect();
+    let mut after: Vec<BezierChain> = curves
+        .iter()
+        .map(|c| {
+            if c.fixed {
+                c.source.clone()
+            } else {
+                c.target_or_source().clone()
+            }
+        })
+        .collect();
+    let edited: Vec<bool> = curves
+        .iter()
+        .zip(&after)
+        .map(|(c, a)| !c.fixed && *a != c.source)
+        .collect();
+    if !edited.iter().any(|e| *e) {
+        return 0;
+    }
+    follow(&before, &mut after, &edited);
+    let mut n = 0;
+    for ((c, a), e) in curves.iter_mut().zip(after).zip(&edited) {
+        if !c.fixed && !e && a != c.source {
+            c.target = Some(a);
+            n += 1;
+        }
+    }
+    n
+}
+
+/// Curve ends that meet in the sources but whose targets are further apart
+/// than [`JOINT_TOLERANCE`]: `(id, id, distance)`. A fixed curve's target
+/// is its source. The warp then has to tear the picture there.
+pub fn disagreements(curves: &[Curve]) -> Vec<(String, String, f64)> {
+    let sources: Vec<BezierChain> = curves.iter().map(|c| c.source.clone()).collect();
+    let targets: Vec<BezierChain> = curves
+        .iter()
+        .map(|c| {
+            if c.fixed {
+                c.source.clone()
+            } else {
+                c.target_or_source().clone()
+            }
+        })
+        .collect();
+    let mut out = Vec::new();
+    for j in find_joints(&sources, JOINT_TOLERANCE) {
+        for (k, a) in j.ends.iter().enumerate() {
+            for b in &j.ends[k + 1..] {
+                let d = a
+                    .point(&targets[a.curve])
+                    .distance(b.point(&targets[b.curve]));
+                if d > JOINT_TOLERANCE {
+                    out.push((curves[a.curve].id.clone(), curves[b.curve].id.clone(), d));
+                }
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -311,6 +380,44 @@ mod tests {
         // The far ends do not move.
         assert_eq!(c[0].start(), before[0].start());
         assert_eq!(c[1].end(), before[1].end());
+    }
+
+    fn curve(id: &str, c: BezierChain) -> Curve {
+        Curve::new(id, c)
+    }
+
+    #[test]
+    fn targets_follow_a_moved_curve_and_pinned_ones_disagree() {
+        let o = outline();
+        let mut curves: Vec<Curve> = ["windshield", "roof", "rear"]
+            .iter()
+            .zip(&o)
+            .map(|(id, c)| curve(id, c.clone()))
+            .collect();
+        // The roof raised 15 px, the others keep their targets.
+        let mut t = o[1].clone();
+        for p in t.points_mut() {
+            p.y -= 15.0;
+        }
+        curves[1].target = Some(t);
+        assert_eq!(disagreements(&curves).len(), 2);
+        let mut pinned = curves.clone();
+        pinned[2].fixed = true;
+        assert_eq!(follow_targets(&mut pinned), 1);
+        assert_eq!(
+            pinned[0].target.as_ref().unwrap().end(),
+            Point::new(100.0, 5.0)
+        );
+        assert!(pinned[2].target.is_none());
+        let d = disagreements(&pinned);
+        assert_eq!(d.len(), 1);
+        assert_eq!((d[0].0.as_str(), d[0].1.as_str()), ("roof", "rear"));
+        assert!((d[0].2 - 15.0).abs() < 0.5, "{d:?}");
+        assert_eq!(follow_targets(&mut curves), 2);
+        assert!(disagreements(&curves).is_empty());
+        // Nothing moved: nothing to follow.
+        let mut still: Vec<Curve> = o.iter().map(|c| curve("c", c.clone())).collect();
+        assert_eq!(follow_targets(&mut still), 0);
     }
 
     #[test]

@@ -114,6 +114,23 @@ pub fn descriptor() -> FilterDescriptor {
             .unit("px")
             .doc("Arc length between constraint points along each target curve."),
     )
+    .param(
+        ParamSpec::choice(
+            "joints",
+            "Joints",
+            "follow",
+            &[
+                ("follow", "Curves meeting a moved curve follow it"),
+                ("pin", "Every curve keeps its own target"),
+            ],
+        )
+        .doc(
+            "Curves whose ends meet (within 0.5 px) in the sources: with follow, when one moves \
+             its end the others' ends move along with their handles, so lines that met still \
+             meet and smooth joints stay smooth; fixed curves never follow. Targets that tear \
+             a joint apart are warned about before solving.",
+        ),
+    )
 }
 
 /// The exported plugin.
@@ -138,8 +155,15 @@ impl Plugin for WarpPlugin {
         let opts = Options::from_params(params);
         let (doc, report) = warp_document(doc, &opts, host)?;
         if report.fold_cells > 0 {
+            let advice = match opts.smoothness {
+                solve::Smoothness::Harmonic => "try smoothness=biharmonic or a smaller edit",
+                solve::Smoothness::Biharmonic => {
+                    "try a smaller edit, smoothness=harmonic (it keeps the map closer to the \
+                     curves), or pin lines near the fold"
+                }
+            };
             host.warn(&format!(
-                "the map folds over in {} mesh cells (~{:.0} px); try smoothness=biharmonic or a smaller edit",
+                "the map folds over in {} mesh cells (~{:.0} px); {advice}",
                 report.fold_cells, report.fold_pixels
             ));
         }

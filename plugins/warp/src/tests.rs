@@ -361,3 +361,79 @@ fn crossing_targets_warn_and_still_warp() {
     assert!(report.fold_cells > 0, "swapping two curves folds the map");
     assert_eq!(out.meta["folds"]["cells"], report.fold_cells);
 }
+
+/// A glasshouse: windshield, roof and rear window meeting end to end.
+fn glasshouse() -> Document {
+    let mut doc = Document::new(coordinate_ramp(400, 240));
+    for (id, pts) in [
+        (
+            "windshield",
+            [(60.0, 200.0), (90.0, 150.0), (120.0, 110.0), (150.0, 90.0)],
+        ),
+        (
+            "roof",
+            [(150.0, 90.0), (200.0, 75.0), (260.0, 75.0), (300.0, 90.0)],
+        ),
+        (
+            "rear",
+            [
+                (300.0, 90.0),
+                (330.0, 110.0),
+                (350.0, 150.0),
+                (360.0, 200.0),
+            ],
+        ),
+    ] {
+        doc.curves.push(Curve::new(id, chain(&pts)));
+    }
+    // The roof raised by 15 px; the others keep their targets.
+    let mut t = doc.curves[1].source.clone();
+    for p in t.points_mut() {
+        p.y -= 15.0;
+    }
+    doc.curves[1].target = Some(t);
+    doc
+}
+
+#[test]
+fn joints_follow_a_raised_roof_and_pin_warns_before_solving() {
+    use crate::warp::Joints;
+    let (out, report) =
+        warp_document(glasshouse(), &Options::default(), &Host::detached()).unwrap();
+    // The windshield's top and the rear window's top went up with the roof.
+    assert_eq!(out.curves[0].source.end(), Point::new(150.0, 75.0));
+    assert_eq!(out.curves[2].source.start(), Point::new(300.0, 75.0));
+    assert_eq!(out.curves[0].source.start(), Point::new(60.0, 200.0));
+    assert!(
+        report.warnings.iter().all(|w| !w.contains("apart")),
+        "{:?}",
+        report.warnings
+    );
+    let pin = Options {
+        joints: Joints::Pin,
+        ..Options::default()
+    };
+    let (pinned, _) = warp_document(glasshouse(), &pin, &Host::detached()).unwrap();
+    assert_eq!(pinned.curves[0].source.end(), Point::new(150.0, 90.0));
+    let warnings = pinned.meta["warp"]["warnings"].as_array().unwrap();
+    let torn: Vec<&str> = warnings
+        .iter()
+        .filter_map(|w| w.as_str())
+        .filter(|w| w.contains("apart"))
+        .collect();
+    assert_eq!(torn.len(), 2, "{warnings:?}");
+    assert!(
+        torn[0].contains("\"windshield\"")
+            && torn[0].contains("\"roof\"")
+            && torn[0].contains("15.0 px"),
+        "{torn:?}"
+    );
+    // Following keeps the picture whole where the pinned joint tears it.
+    let folds = |d: &Document| d.meta["folds"]["cells"].as_u64().unwrap();
+    assert!(
+        folds(&out) <= folds(&pinned),
+        "{} vs {}",
+        folds(&out),
+        folds(&pinned)
+    );
+}

@@ -34,6 +34,19 @@ pub struct Options {
     pub interpolation: Interpolation,
     /// Constraint spacing along target curves, px.
     pub arc_step: f64,
+    /// What curves that meet a moved curve do.
+    pub joints: Joints,
+}
+
+/// What happens at a joint (curve ends that meet in the sources) when one
+/// curve there moves and another does not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Joints {
+    /// The other curves' ends follow, with their handles, so lines that met
+    /// still meet and smooth joints stay smooth (`restyle_sdk::joints`).
+    Follow,
+    /// Every curve keeps the target it was given.
+    Pin,
 }
 
 impl Default for Options {
@@ -44,6 +57,7 @@ impl Default for Options {
             mesh_step: 0.0,
             interpolation: Interpolation::Bilinear,
             arc_step: 0.5,
+            joints: Joints::Follow,
         }
     }
 }
@@ -94,6 +108,10 @@ impl Options {
                 _ => Interpolation::Bilinear,
             },
             arc_step: p.f64("arc_step").unwrap_or(d.arc_step),
+            joints: match p.str("joints") {
+                Some("pin") => Joints::Pin,
+                _ => Joints::Follow,
+            },
         }
     }
 }
@@ -267,6 +285,29 @@ pub fn warp_document(
 ) -> Result<(Document, Report), Error> {
     let (w, h) = (doc.image.width() as f64, doc.image.height() as f64);
     host.progress(0.0, "pairing curves");
+    if opts.joints == Joints::Follow {
+        let n = restyle_sdk::joints::follow_targets(&mut doc.curves);
+        if n > 0 {
+            host.info(&format!(
+                "{n} curve(s) meeting a moved curve follow it (joints=follow)"
+            ));
+        }
+    }
+    // Said before the solve: a torn joint is the user's to fix, and the
+    // solve may take a while.
+    let mut torn = Vec::new();
+    for (a, b, d) in restyle_sdk::joints::disagreements(&doc.curves) {
+        let w = format!(
+            "curves \"{a}\" and \"{b}\" meet in their sources but their targets are {d:.1} px \
+             apart there: the picture tears or folds at that joint{}",
+            match opts.joints {
+                Joints::Pin => " (joints=follow moves the other curve's end along)",
+                Joints::Follow => " (a fixed curve, or both curves moved that end differently)",
+            }
+        );
+        host.warn(&w);
+        torn.push(w);
+    }
     let (pairs, warnings) = build_pairs(&doc.curves, w, h, opts)?;
     host.check_cancelled()?;
     let t0 = Instant::now();
@@ -295,6 +336,7 @@ pub fn warp_document(
         resample_ms,
         warnings,
     };
+    let all_warnings: Vec<&String> = torn.iter().chain(&report.warnings).collect();
     doc.meta.insert(
         "folds".into(),
         json!({"cells": report.fold_cells, "pixels": report.fold_pixels.round()}),
@@ -307,7 +349,7 @@ pub fn warp_document(
             "constraints": report.pairs,
             "solve_ms": (report.solve_ms * 10.0).round() / 10.0,
             "resample_ms": (report.resample_ms * 10.0).round() / 10.0,
-            "warnings": report.warnings,
+            "warnings": all_warnings,
         }),
     );
     host.progress(1.0, "warped");
