@@ -58,6 +58,17 @@ fn mean_brightness(rgb: &raster::Rgbf) -> f32 {
 /// reported as not found instead of returned.
 pub const MIN_CURVE_COVERAGE: f64 = 0.2;
 
+/// How far (× the curve's chord) a found curve's end may move onto the key
+/// point it shares with other found curves ([`snap_joints`]), so ends
+/// fitted a few per cent of a line apart meet while a curve that ends
+/// somewhere else (a rocker stopping short of its arch) is not dragged.
+/// Chosen over the six car images of ../shared/data (`detect-eval`, a
+/// temporary switch): at 0 / 0.05 / 0.1 / 0.2, 6 / 22 / 29 / 35 pairs of
+/// curve ends meet, roof mean 1.19 / 1.14 / 1.28 / 1.32 % of length,
+/// rocker 1.00 / 1.04 / 1.04 / 1.04 %, belt 0.89 % throughout; key points
+/// unchanged (they are the ends' mean already).
+pub const JOINT_SNAP: f64 = 0.05;
+
 /// Detection settings.
 #[derive(Clone, Debug)]
 pub struct Options {
@@ -705,6 +716,7 @@ fn finish(
         };
         out.keypoints.insert(name.clone(), kp);
     }
+    snap_joints(&mut out, template, &ends);
     if let AnchorFound::Wheels(p) = &anchor {
         let (f, r) = if best.front_is == "left" {
             (p.left, p.right)
@@ -734,6 +746,37 @@ fn finish(
     clock.lap("fit");
     out.timings = clock.timings;
     out
+}
+
+/// Curves of the template that meet at a key point are fitted one by one,
+/// so their ends land a few pixels apart. Where two or more found curves
+/// end at a key point, each end within [`JOINT_SNAP`] × its curve's chord
+/// of that key point (the mean of those ends) moves onto it, its handle
+/// along, so the tangent is kept and the lines meet: editors keep lines
+/// that meet, met (`restyle_sdk::joints`).
+fn snap_joints(out: &mut Detection, template: &Template, ends: &BTreeMap<&str, Vec<[f64; 2]>>) {
+    for curve in &mut out.curves {
+        let Some(tc) = template.curves.iter().find(|t| t.label == curve.label) else {
+            continue;
+        };
+        let chord = curve.source.start().distance(curve.source.end());
+        let n = curve.source.points().len();
+        for (name, pi, hi) in [(&tc.from, 0, 1), (&tc.to, n - 1, n - 2)] {
+            if ends.get(name.as_str()).is_none_or(|v| v.len() < 2) {
+                continue;
+            }
+            let Some(kp) = out.keypoints.get(name) else {
+                continue;
+            };
+            let kp = restyle_sdk::Point::new(kp[0], kp[1]);
+            let pts = curve.source.points_mut();
+            let d = kp - pts[pi];
+            if d.norm() <= JOINT_SNAP * chord {
+                pts[pi] = kp;
+                pts[hi] = pts[hi] + d;
+            }
+        }
+    }
 }
 
 /// The frame's length axis (±u) when key point `p` is the extreme of
@@ -1141,7 +1184,83 @@ fn place(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use restyle_sdk::{ColorLayout, Pixels};
+    use restyle_sdk::{BezierChain, ColorLayout, Pixels, Point};
+
+    #[test]
+    fn found_curves_that_nearly_meet_at_a_key_point_are_joined() {
+        let t = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let chain = |p: [[f64; 2]; 4]| BezierChain::new(p.map(Point::from).to_vec()).unwrap();
+        let mut out = Detection::default();
+        // Windshield ends 4 px from the roof's start (chord ~ 220 px): joined.
+        // The rocker stops 60 px short of the front arch's start: not.
+        let curves = [
+            (
+                "windshield_line",
+                [
+                    [300.0, 300.0],
+                    [340.0, 250.0],
+                    [400.0, 210.0],
+                    [496.0, 200.0],
+                ],
+            ),
+            (
+                "roof_line",
+                [
+                    [500.0, 200.0],
+                    [600.0, 180.0],
+                    [800.0, 180.0],
+                    [900.0, 200.0],
+                ],
+            ),
+            (
+                "rocker_line",
+                [
+                    [400.0, 420.0],
+                    [500.0, 422.0],
+                    [700.0, 422.0],
+                    [800.0, 420.0],
+                ],
+            ),
+            (
+                "wheel_arch_front",
+                [
+                    [340.0, 420.0],
+                    [340.0, 300.0],
+                    [160.0, 300.0],
+                    [160.0, 420.0],
+                ],
+            ),
+        ];
+        let mut ends: BTreeMap<&str, Vec<[f64; 2]>> = BTreeMap::new();
+        for (label, p) in curves {
+            let tc = t.curves.iter().find(|c| c.label == label).unwrap();
+            ends.entry(tc.from.as_str()).or_default().push(p[0]);
+            ends.entry(tc.to.as_str()).or_default().push(p[3]);
+            let mut c = Curve::new(label, chain(p));
+            c.label = label.into();
+            out.curves.push(c);
+        }
+        for (name, v) in &ends {
+            let n = v.len() as f64;
+            out.keypoints.insert(
+                name.to_string(),
+                [
+                    v.iter().map(|p| p[0]).sum::<f64>() / n,
+                    v.iter().map(|p| p[1]).sum::<f64>() / n,
+                ],
+            );
+        }
+        let before = out.curves.clone();
+        snap_joints(&mut out, &t, &ends);
+        assert_eq!(out.curves[0].source.end(), Point::new(498.0, 200.0));
+        assert_eq!(out.curves[1].source.start(), Point::new(498.0, 200.0));
+        // The handle moved with its end: the tangent is kept.
+        let h = |c: &Curve| c.source.points()[2] - c.source.end();
+        assert_eq!(h(&out.curves[0]), h(&before[0]));
+        // Far apart: left where they were fitted.
+        assert_eq!(out.curves[2], before[2]);
+        assert_eq!(out.curves[3], before[3]);
+    }
 
     /// A red upright cylinder with a domed shoulder on white, the way a
     /// product shot of a gas cylinder looks, 300 × 800.
