@@ -107,6 +107,12 @@ pub struct Editor<'a> {
     pub skipped: Vec<Skipped>,
 }
 
+/// The share of its length the body beyond a wheel arch may lose to a
+/// shorter overhang: the stretch is linear along the band, so the map stays
+/// one-to-one (a squeeze by the whole band would fold it), and the warp's
+/// resampling blurs what is squeezed much further.
+const MAX_SQUEEZE: f64 = 0.5;
+
 /// Scan points of the knob's range before bisecting.
 const SCAN: usize = 24;
 
@@ -520,7 +526,11 @@ impl<'a> Editor<'a> {
         Ok(Global {
             measure: Box::new(move |shapes: &[BezierChain]| tip(shapes) / wb * 100.0),
             edit: field(fixed, move |p, k| {
-                let t = ((along(p) - arch_end) / (tip0 - arch_end)).clamp(0.0, 1.0);
+                // Squeezed to at most half its length: further, the band's
+                // far end would overtake its near end and the picture fold.
+                let band = tip0 - arch_end;
+                let k = k.max(-MAX_SQUEEZE * band);
+                let t = ((along(p) - arch_end) / band).clamp(0.0, 1.0);
                 p + dir * (k * t)
             }),
         })

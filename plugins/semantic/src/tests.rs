@@ -295,7 +295,7 @@ fn a_pinned_curve_is_skipped() {
 #[test]
 fn proportion_edits_reach_their_values() {
     for (key, value) in [
-        ("rear_overhang", -10.0),
+        ("rear_overhang", -6.0),
         ("front_overhang", 8.0),
         ("roof_height", 6.0),
         ("roof_height", -6.0),
@@ -580,4 +580,19 @@ fn hostile_documents_are_skipped_not_panicked() {
         let d = edit_document(empty.clone(), &p, &files(), &Host::detached()).unwrap();
         assert!(d.curves.is_empty() && !skipped(&d).is_empty());
     }
+}
+
+#[test]
+fn an_overhang_is_never_squeezed_past_half_its_length_beyond_the_arch() {
+    // −30 % of the wheelbase would squeeze the synthetic car's 90-px band
+    // behind its rear arch to nothing: the rule stops at half and says so.
+    let d = run(&[("rear_overhang", (-30.0).into())]);
+    let a = &applied(&d)[0];
+    assert!(a["limited_by"].as_str().unwrap().contains("range"), "{a}");
+    let lost = (a["before"].as_f64().unwrap() - a["after"].as_f64().unwrap()) / 100.0 * 600.0;
+    let band = 0.293 * 600.0 - 1.25 * 0.115 * 600.0;
+    assert!(
+        lost > 0.45 * band && lost < 0.5 * band + 1.0,
+        "lost {lost:.1} px of a {band:.1}-px band"
+    );
 }
