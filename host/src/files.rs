@@ -5,18 +5,25 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-/// Write `bytes` to `path` atomically: a temp file in the same folder, then a
-/// rename, so a crash or error never leaves a half-written output behind.
+/// Write `bytes` to `path` atomically: a temp file in the same folder (a
+/// random name, created exclusively), then a rename, so a crash or error
+/// never leaves a half-written output behind. The output gets the
+/// permissions any new file gets under the user's umask.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".restyle-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(path, e))?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".restyle-").suffix(".tmp");
+    // The mode a normal new file gets (0666 less the umask), not the
+    // temp file's private 0600: the rename keeps it.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir).map_err(|e| Error::io(path, e))?;
     {
         let mut buf = std::io::BufWriter::new(tmp.as_file_mut());
         write(&mut buf)?;

@@ -81,6 +81,8 @@ pub fn read_pipeline(path: &Path, registry: &Registry) -> Result<Plan> {
 
 /// Check pipeline text; errors name the step number (from 1) and the key.
 pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Plan, String> {
+    // Editors on Windows start UTF-8 files with a byte-order mark.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
     for key in table.keys() {
         if !TOP_LEVEL.contains(&key.as_str()) {

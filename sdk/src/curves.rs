@@ -113,6 +113,8 @@ impl CurvesFile {
     /// Parse and validate. Syntax errors carry line and column; shape errors
     /// name the curve and field.
     pub fn from_json(text: &str) -> Result<Self, String> {
+        // A UTF-8 byte-order mark (Windows editors write one) is not JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let file: CurvesFile = serde_json::from_str(text).map_err(|e| {
             match curve_before(text, e.line(), e.column()) {
                 Some(id) => format!("{e} (in curve \"{id}\")"),
@@ -226,6 +228,15 @@ mod tests {
             err.contains("\"arch\"") && err.contains("target") && err.contains("not finite"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_accepted() {
+        let f = CurvesFile::from_json(&format!("\u{feff}{SAMPLE}")).unwrap();
+        assert_eq!(f.curves[0].id, "roof");
+        // Positions in errors still count from the file's first character.
+        let err = CurvesFile::from_json("\u{feff}{\n \"curves\": [ {\"id\": \"a\", ").unwrap_err();
+        assert!(err.contains("line 2"), "{err}");
     }
 
     #[test]

@@ -315,3 +315,53 @@ fn bundled_sample_overlay() {
     let frac = changed as f64 / (a.width() * a.height()) as f64;
     assert!(frac > 0.002 && frac < 0.1, "changed fraction {frac}");
 }
+
+/// `restyle` run through `sh` with this umask, with the scratch's
+/// environment.
+fn with_umask(s: &Scratch, umask: &str) -> std::process::Command {
+    let base = s.restyle(&[]);
+    let mut c = std::process::Command::new("sh");
+    c.arg("-c")
+        .arg(format!("umask {umask} && exec \"$0\" \"$@\""))
+        .arg(base.get_program());
+    for (k, v) in base.get_envs() {
+        match v {
+            Some(v) => c.env(k, v),
+            None => c.env_remove(k),
+        };
+    }
+    c
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_get_the_mode_the_umask_gives_a_new_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let s = Scratch::new();
+    let (input, curves) = (s.file("in.png"), s.file("c.json"));
+    write_rgb8(&input, [200, 200, 200]);
+    std::fs::write(&curves, CURVES).unwrap();
+    for (umask, mode) in [("022", 0o644), ("077", 0o600), ("002", 0o664)] {
+        let (out, saved) = (s.file("out.png"), s.file("out.json"));
+        run(with_umask(&s, umask)
+            .args(["apply", "overlay"])
+            .arg(&input)
+            .arg("--curves")
+            .arg(&curves)
+            .arg("-o")
+            .arg(&out)
+            .arg("--save-curves")
+            .arg(&saved))
+        .expect_code(0);
+        for p in [&out, &saved] {
+            let m = std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+            assert_eq!(m, mode, "umask {umask}: {} is {m:o}", p.display());
+        }
+        // No temp file is left next to them.
+        assert!(
+            listing(s.dir()).iter().all(|n| !n.ends_with(".tmp")),
+            "{:?}",
+            listing(s.dir())
+        );
+    }
+}

@@ -103,3 +103,31 @@ fn wrong_type_unknown_filter_and_syntax_errors() {
         assert!(!out.exists());
     }
 }
+
+#[test]
+fn a_byte_order_mark_is_accepted_in_pipeline_and_curves_files() {
+    let s = Scratch::new();
+    let (input, curves, out, pipe) = (
+        s.file("in.png"),
+        s.file("c.json"),
+        s.file("out.png"),
+        s.file("p.toml"),
+    );
+    write_rgb8(&input, [255, 255, 255]);
+    std::fs::write(&curves, format!("\u{feff}{CURVES}")).unwrap();
+    std::fs::write(&pipe, "\u{feff}[[step]]\nfilter = \"overlay\"\n").unwrap();
+    run(s
+        .restyle(&[])
+        .arg("run")
+        .arg(&pipe)
+        .arg(&input)
+        .arg("--curves")
+        .arg(&curves)
+        .arg("-o")
+        .arg(&out))
+    .expect_code(0);
+    assert_ne!(
+        image::open(&out).unwrap().to_rgb8().get_pixel(60, 40).0,
+        [255, 255, 255]
+    );
+}
