@@ -65,7 +65,13 @@ pub fn run_job(
     let image = read_image(&files.input)?;
     let mut doc = Document::new(image);
     if let Some(c) = &files.curves {
-        doc = doc.with_curves_file(read_curves(c)?);
+        let file = read_curves(c)?;
+        restyle_sdk::curves::check_limits(&file.curves, doc.image.width(), doc.image.height())
+            .map_err(|message| crate::error::Error::Curves {
+                path: c.clone(),
+                message,
+            })?;
+        doc = doc.with_curves_file(file);
     }
     let label = files
         .input

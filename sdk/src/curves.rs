@@ -95,6 +95,62 @@ pub fn validate_curves(curves: &[Curve]) -> Result<(), String> {
     Ok(())
 }
 
+/// How far beyond its image's edges a control point may lie, in image
+/// sizes (the larger side): far enough for any edit that drags a line off
+/// the picture, near enough that no file can ask the warp for a mesh of
+/// astronomical size.
+pub const MAX_OUTSIDE: f64 = 16.0;
+
+/// Most curves a document may hold (a detected car has about a dozen).
+pub const MAX_CURVES: usize = 5_000;
+
+/// Most Bézier segments over all of a document's curves (source and target).
+pub const MAX_SEGMENTS: usize = 50_000;
+
+/// Check curves against what the tools can work on for a `width × height`
+/// image: every control point within [`MAX_OUTSIDE`] image sizes of the
+/// image, at most [`MAX_CURVES`] curves and [`MAX_SEGMENTS`] segments. The
+/// error names the curve, the field, the point and the limit, so a file
+/// that would make hours of work is refused in milliseconds.
+pub fn check_limits(curves: &[Curve], width: u32, height: u32) -> Result<(), String> {
+    if curves.len() > MAX_CURVES {
+        return Err(format!(
+            "{} curves; at most {MAX_CURVES} are accepted",
+            curves.len()
+        ));
+    }
+    let size = width.max(height).max(1) as f64;
+    let reach = MAX_OUTSIDE * size;
+    let (lo_x, hi_x) = (-reach, width as f64 + reach);
+    let (lo_y, hi_y) = (-reach, height as f64 + reach);
+    let mut segments = 0;
+    for c in curves {
+        for (field, chain) in [("source", Some(&c.source)), ("target", c.target.as_ref())] {
+            let Some(chain) = chain else { continue };
+            segments += chain.segment_count();
+            if let Some((i, p)) = chain
+                .points()
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !(lo_x..=hi_x).contains(&p.x) || !(lo_y..=hi_y).contains(&p.y))
+            {
+                return Err(format!(
+                    "curve \"{}\", field \"{field}\": control point {i} at [{}, {}] lies too far \
+                     outside the {width}×{height} image (at most {MAX_OUTSIDE} × {size} px \
+                     beyond its edges)",
+                    c.id, p.x, p.y
+                ));
+            }
+        }
+    }
+    if segments > MAX_SEGMENTS {
+        return Err(format!(
+            "{segments} Bézier segments over all curves; at most {MAX_SEGMENTS} are accepted"
+        ));
+    }
+    Ok(())
+}
+
 /// The curves file: curves, filter reports in `meta`, and unknown fields.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CurvesFile {
@@ -237,6 +293,35 @@ mod tests {
         // Positions in errors still count from the file's first character.
         let err = CurvesFile::from_json("\u{feff}{\n \"curves\": [ {\"id\": \"a\", ").unwrap_err();
         assert!(err.contains("line 2"), "{err}");
+    }
+
+    #[test]
+    fn limits_refuse_far_points_and_too_many_curves_naming_them() {
+        let f = CurvesFile::from_json(SAMPLE).unwrap();
+        check_limits(&f.curves, 1000, 500).unwrap();
+        let mut far = f.curves.clone();
+        far[0].target.as_mut().unwrap().points_mut()[1].y = 1e308;
+        let e = check_limits(&far, 1000, 500).unwrap_err();
+        assert!(
+            e.contains("\"roof\"") && e.contains("target") && e.contains("control point 1"),
+            "{e}"
+        );
+        // 16 image sizes out is still fine; just past it is not.
+        far[0].target.as_mut().unwrap().points_mut()[1].y = -16.0 * 1000.0;
+        check_limits(&far, 1000, 500).unwrap();
+        far[0].target.as_mut().unwrap().points_mut()[1].y = -16.0 * 1000.0 - 1.0;
+        assert!(check_limits(&far, 1000, 500).is_err());
+        let many: Vec<Curve> = (0..=MAX_CURVES)
+            .map(|i| Curve {
+                id: format!("c{i}"),
+                ..f.curves[0].clone()
+            })
+            .collect();
+        assert!(
+            check_limits(&many, 1000, 500)
+                .unwrap_err()
+                .contains("at most 5000")
+        );
     }
 
     #[test]

@@ -298,6 +298,8 @@ impl TryFrom<FfiDocument> for Document {
                 .curves;
             aux.push((name, AuxInput { image, curves }));
         }
+        crate::curves::check_limits(&ann.curves, image.width(), image.height())
+            .map_err(|e| format!("curves: {e}"))?;
         let mut doc = Document::new(image).with_curves_file(ann);
         doc.aux = aux;
         Ok(doc)

@@ -94,7 +94,7 @@ pub fn descriptor() -> FilterDescriptor {
             .doc(
                 "Spacing r of the regular grid lines. 0 (default): the paper's r = 4 at its \
                  1500-px working size, scaled to the image (4 px up to a 1500-px longer side, \
-                 16 px at 6000); otherwise at least 1.",
+                 16 px at 6000); a value below 1 is taken as 1.",
             ),
     )
     .param(
@@ -153,6 +153,15 @@ impl Plugin for WarpPlugin {
             return Err(format!("restyle-warp has no filter \"{filter}\"").into());
         }
         let opts = Options::from_params(params);
+        let moving = doc
+            .curves
+            .iter()
+            .any(|c| !c.fixed && c.target.as_ref().is_some_and(|t| *t != c.source));
+        if doc.curves.is_empty() {
+            host.warn("the document has no curves: nothing to move, the image is copied unchanged (pass --curves FILE, or run detect first)");
+        } else if !moving {
+            host.warn("no curve has a target that differs from its source: nothing to move, the image is copied unchanged");
+        }
         let (doc, report) = warp_document(doc, &opts, host)?;
         if report.fold_cells > 0 {
             let advice = match opts.smoothness {

@@ -82,12 +82,14 @@ impl Options {
                 Solver::Restyle => PAPER_STEP * (width.max(height) / PAPER_WIDTH).max(1.0),
             });
         }
-        if !(1.0..=1e6).contains(&r) {
+        if !(r.is_finite() && r > 0.0) {
             return Err(format!(
-                "mesh_step must be 0 (automatic) or at least 1 px, got {r}"
+                "mesh_step must be 0 (automatic) or positive, got {r}"
             ));
         }
-        Ok(r)
+        // Finer than a pixel buys nothing (the map is bilinear per pixel)
+        // and costs a mesh of 4× the pixels: below 1 means 1.
+        Ok(r.max(1.0))
     }
 
     /// From the filter's checked parameters.
