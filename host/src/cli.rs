@@ -350,11 +350,18 @@ pub fn main() -> i32 {
         Ok(code) => code,
         Err(e) => {
             eprintln!("restyle: error: {e}");
-            match e {
-                Error::Usage(_) | Error::Param(_) => 2,
-                Error::Cancelled => CANCELLED,
-                _ => 1,
-            }
+            exit_code(&e)
         }
+    }
+}
+
+/// The CLI's one exit-code scheme (README, "Exit status"): 2 for a mistake
+/// in how it was asked (arguments, parameters, filter names, a pipeline
+/// file), 130 when cancelled, 1 when the work on a file failed.
+pub fn exit_code(e: &Error) -> i32 {
+    match e {
+        Error::Usage(_) | Error::Param(_) | Error::UnknownFilter(_) | Error::Pipeline { .. } => 2,
+        Error::Cancelled => CANCELLED,
+        _ => 1,
     }
 }

@@ -56,7 +56,8 @@ fn unknown_key_names_step_key_and_file_before_any_work() {
         .arg(&input)
         .arg("-o")
         .arg(&out));
-    assert_eq!(r.code, 1, "{}", r.stderr);
+    // A pipeline mistake is a usage mistake: exit 2, like an unknown key=value.
+    assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("bad.toml"), "{}", r.stderr);
     assert!(r.stderr.contains("step 2"), "{}", r.stderr);
     assert!(r.stderr.contains("\"thickness\""), "{}", r.stderr);
@@ -94,7 +95,7 @@ fn wrong_type_unknown_filter_and_syntax_errors() {
             .arg(&input)
             .arg("-o")
             .arg(&out));
-        assert_eq!(r.code, 1, "{text}: {}", r.stderr);
+        assert_eq!(r.code, 2, "{text}: {}", r.stderr);
         assert!(
             r.stderr.contains("p.toml") && r.stderr.contains(expect),
             "{text}: {}",
@@ -129,5 +130,54 @@ fn a_byte_order_mark_is_accepted_in_pipeline_and_curves_files() {
     assert_ne!(
         image::open(&out).unwrap().to_rgb8().get_pixel(60, 40).0,
         [255, 255, 255]
+    );
+}
+
+#[test]
+fn one_exit_code_scheme_for_every_command() {
+    let s = Scratch::new();
+    let (input, out, pipe, bad) = (
+        s.file("in.png"),
+        s.file("out.png"),
+        s.file("p.toml"),
+        s.file("bad.png"),
+    );
+    write_rgb8(&input, [1, 1, 1]);
+    std::fs::write(&bad, b"not a png").unwrap();
+    std::fs::write(&pipe, "[[step]]\nfilter = \"overlay\"\nthickness = 2\n").unwrap();
+    let code = |args: &[&std::ffi::OsStr]| run(s.restyle(&[]).args(args)).code;
+    let (i, o, p, b) = (
+        input.as_os_str(),
+        out.as_os_str(),
+        pipe.as_os_str(),
+        bad.as_os_str(),
+    );
+    // A mistake in how it was asked: 2, whichever way it was asked.
+    assert_eq!(
+        code(&["apply".as_ref(), "sharpen".as_ref(), i, "-o".as_ref(), o]),
+        2
+    );
+    assert_eq!(
+        code(&[
+            "apply".as_ref(),
+            "overlay".as_ref(),
+            i,
+            "-o".as_ref(),
+            o,
+            "thickness=2".as_ref()
+        ]),
+        2
+    );
+    assert_eq!(code(&["run".as_ref(), p, i, "-o".as_ref(), o]), 2);
+    assert_eq!(code(&["frobnicate".as_ref()]), 2);
+    // The work on a file failed: 1.
+    assert_eq!(
+        code(&["apply".as_ref(), "overlay".as_ref(), b, "-o".as_ref(), o]),
+        1
+    );
+    // Done: 0.
+    assert_eq!(
+        code(&["apply".as_ref(), "overlay".as_ref(), i, "-o".as_ref(), o]),
+        0
     );
 }
