@@ -290,9 +290,18 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             let report = run_batch(&plan, &reg, &inputs, &opts)?;
             let (failed, cancelled) = (&report.failed, &report.cancelled);
             if v > Verbosity::Quiet || !failed.is_empty() || !cancelled.is_empty() {
+                let done = if report.found_nothing.is_empty() {
+                    format!("{} done", report.done.len())
+                } else {
+                    format!(
+                        "{} done: {} with curves, {} found nothing",
+                        report.done.len(),
+                        report.done.len() - report.found_nothing.len(),
+                        report.found_nothing.len()
+                    )
+                };
                 eprintln!(
-                    "restyle: batch: {} done, {} failed{}",
-                    report.done.len(),
+                    "restyle: batch: {done}, {} failed{}",
                     failed.len(),
                     if cancelled.is_empty() {
                         String::new()

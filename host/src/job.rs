@@ -92,6 +92,10 @@ pub fn run_job(
     Ok(doc)
 }
 
+/// The `meta` key a filter sets, with the reason, when it looked for
+/// something and found nothing (`detect`: no product above its confidence).
+pub const FOUND_NOTHING: &str = "found_nothing";
+
 /// Options of a batch run.
 #[derive(Clone, Debug)]
 pub struct BatchOptions {
@@ -115,6 +119,10 @@ pub struct BatchOptions {
 pub struct BatchReport {
     /// Inputs that were processed.
     pub done: Vec<PathBuf>,
+    /// Of those, the ones where a filter found nothing (`meta.found_nothing`
+    /// set and no curves, as `detect` leaves them): counted apart so
+    /// "done" does not hide them.
+    pub found_nothing: Vec<PathBuf>,
     /// Inputs that failed, with the reason.
     pub failed: Vec<(PathBuf, String)>,
     /// Inputs not written because the user asked to stop.
@@ -123,7 +131,10 @@ pub struct BatchReport {
 
 /// What became of one file of a batch.
 enum Outcome {
-    Done,
+    /// Written; whether a filter found nothing.
+    Done {
+        found_nothing: bool,
+    },
     Failed(String),
     Cancelled,
 }
@@ -179,8 +190,11 @@ pub fn run_batch(
     if inputs.is_empty() {
         return Err(Error::Usage("batch: no input images found".to_owned()));
     }
-    // Two inputs with one file name would write the same output.
+    // Two inputs with one file name would write the same output; with
+    // saved curves, two with one stem (car.png, car.jpg) the same curves
+    // file. Refused before any work, naming both.
     let mut names = std::collections::HashMap::new();
+    let mut stems = std::collections::HashMap::new();
     for i in &inputs {
         if let Some(prev) = names.insert(i.file_name().unwrap_or_default().to_owned(), i) {
             return Err(Error::Usage(format!(
@@ -190,6 +204,16 @@ pub fn run_batch(
                 opts.out_dir
                     .join(i.file_name().unwrap_or_default())
                     .display()
+            )));
+        }
+        if let Some(saved) = batch_files(i, opts).save_curves
+            && let Some(prev) = stems.insert(saved.clone(), i)
+        {
+            return Err(Error::Usage(format!(
+                "batch: {} and {} would both save their curves to {}",
+                prev.display(),
+                i.display(),
+                saved.display()
             )));
         }
     }
@@ -232,7 +256,10 @@ pub fn run_batch(
                     run_job(plan, registry, &files, verbosity, &make)
                 }));
                 let r = match r {
-                    Ok(Ok(_)) => Outcome::Done,
+                    Ok(Ok(doc)) => Outcome::Done {
+                        found_nothing: doc.curves.is_empty()
+                            && doc.meta.contains_key(FOUND_NOTHING),
+                    },
                     Ok(Err(Error::Cancelled)) => Outcome::Cancelled,
                     Ok(Err(e)) => Outcome::Failed(e.to_string()),
                     Err(_) => Outcome::Failed("internal error (panic) while processing".to_owned()),
@@ -250,7 +277,12 @@ pub fn run_batch(
     let mut report = BatchReport::default();
     for (p, r) in results {
         match r {
-            Outcome::Done => report.done.push(p),
+            Outcome::Done { found_nothing } => {
+                if found_nothing {
+                    report.found_nothing.push(p.clone());
+                }
+                report.done.push(p);
+            }
             Outcome::Failed(e) => report.failed.push((p, e)),
             Outcome::Cancelled => report.cancelled.push(p),
         }

@@ -90,3 +90,63 @@ fn batch_with_curves_dir_and_saved_curves() {
     let b = image::open(out.join("car.png")).unwrap().to_rgb8();
     assert_ne!(a, b, "curves were drawn");
 }
+
+#[test]
+fn files_where_detect_found_nothing_are_counted_apart_and_stem_clashes_refused() {
+    let s = Scratch::new();
+    let inputs = s.file("in");
+    std::fs::create_dir(&inputs).unwrap();
+    // A plain picture has no car; the bundled car has one.
+    write_rgb8(&inputs.join("plain.png"), [40, 50, 60]);
+    std::fs::copy(
+        repo_root().join("docs/samples/skoda-hatchback-side.png"),
+        inputs.join("car.png"),
+    )
+    .unwrap();
+    let pipe = s.file("p.toml");
+    std::fs::write(&pipe, "[[step]]\nfilter = \"detect\"\n").unwrap();
+    let out = s.file("out");
+    let r = run(s
+        .restyle(&[])
+        .arg("batch")
+        .arg(&pipe)
+        .arg(&inputs)
+        .arg("-o")
+        .arg(&out)
+        .arg("--save-curves"));
+    r.expect_code(0);
+    assert!(
+        r.stderr.contains("2 done: 1 with curves, 1 found nothing"),
+        "{}",
+        r.stderr
+    );
+    let plain: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plain.curves.json")).unwrap())
+            .unwrap();
+    assert!(
+        plain["meta"]["found_nothing"]
+            .as_str()
+            .is_some_and(|w| !w.is_empty()),
+        "{plain}"
+    );
+    // car.png and car.jpg would save one curves file: refused before any work.
+    write_rgb8(&inputs.join("car.jpg"), [10, 20, 30]);
+    let out2 = s.file("out2");
+    let r = run(s
+        .restyle(&[])
+        .arg("batch")
+        .arg(&pipe)
+        .arg(&inputs)
+        .arg("-o")
+        .arg(&out2)
+        .arg("--save-curves"));
+    r.expect_code(2);
+    assert!(
+        r.stderr.contains("car.png")
+            && r.stderr.contains("car.jpg")
+            && r.stderr.contains("car.curves.json"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out2.exists() || listing(&out2).is_empty());
+}

@@ -183,6 +183,17 @@ pub fn detect_document(
     for w in &found.warnings {
         host.warn(w);
     }
+    if found.curves.is_empty() {
+        // The document says why, so a batch can count it and a script see it.
+        let why = if found.warnings.is_empty() {
+            "no curves found".to_owned()
+        } else {
+            found.warnings.join("; ")
+        };
+        doc.meta.insert("found_nothing".into(), json!(why));
+    } else {
+        doc.meta.remove("found_nothing");
+    }
     let ids: Vec<&str> = found.curves.iter().map(|c| c.id.as_str()).collect();
     doc.curves.retain(|c| !ids.contains(&c.id.as_str()));
     doc.curves.extend(found.curves.iter().cloned());
