@@ -270,15 +270,10 @@ pub fn follow_at(
     }
 }
 
-/// Give every curve that meets a moved curve (in the sources) a target
-/// that follows it, as [`follow`] does for shapes: the ends there move with
-/// the moved ends, smooth joints stay smooth. Pinned (`fixed`) curves are
-/// left alone (see [`disagreements`]). Returns how many curves got a new
-/// target. This is `warp joints=follow`, and what the window does while a
-/// curve is dragged.
-pub fn follow_targets(curves: &mut [Curve]) -> usize {
-    let before: Vec<BezierChain> = curves.iter().map(|c| c.source.clone()).collect();
-    let mut after: Vec<BezierChain> = curves
+/// Where each curve is asked to go: its target, but its source when it is
+/// fixed (a pinned curve ignores its target, as the warp does).
+fn held_targets(curves: &[Curve]) -> Vec<BezierChain> {
+    curves
         .iter()
         .map(|c| {
             if c.fixed {
@@ -287,7 +282,18 @@ pub fn follow_targets(curves: &mut [Curve]) -> usize {
                 c.target_or_source().clone()
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Give every curve that meets a moved curve (in the sources) a target
+/// that follows it, as [`follow`] does for shapes: the ends there move with
+/// the moved ends, smooth joints stay smooth. Pinned (`fixed`) curves are
+/// left alone (see [`disagreements`]). Returns how many curves got a new
+/// target. This is `warp joints=follow`, and what the window does while a
+/// curve is dragged.
+pub fn follow_targets(curves: &mut [Curve]) -> usize {
+    let before: Vec<BezierChain> = curves.iter().map(|c| c.source.clone()).collect();
+    let mut after = held_targets(curves);
     let edited: Vec<bool> = curves
         .iter()
         .zip(&after)
@@ -312,16 +318,7 @@ pub fn follow_targets(curves: &mut [Curve]) -> usize {
 /// is its source. The warp then has to tear the picture there.
 pub fn disagreements(curves: &[Curve]) -> Vec<(String, String, f64)> {
     let sources: Vec<BezierChain> = curves.iter().map(|c| c.source.clone()).collect();
-    let targets: Vec<BezierChain> = curves
-        .iter()
-        .map(|c| {
-            if c.fixed {
-                c.source.clone()
-            } else {
-                c.target_or_source().clone()
-            }
-        })
-        .collect();
+    let targets = held_targets(curves);
     let mut out = Vec::new();
     for j in find_joints(&sources, JOINT_TOLERANCE) {
         for (k, a) in j.ends.iter().enumerate() {
