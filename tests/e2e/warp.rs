@@ -117,6 +117,22 @@ fn bad_warp_parameter_lists_the_choices() {
     );
 }
 
+/// `restyle apply warp IN [--curves C] -o OUT [extra]`.
+fn apply_warp(
+    s: &Scratch,
+    input: &std::path::Path,
+    curves: Option<&std::path::Path>,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> Run {
+    let mut c = s.restyle(&[]);
+    c.args(["apply", "warp"]).arg(input);
+    if let Some(curves) = curves {
+        c.arg("--curves").arg(curves);
+    }
+    run(c.arg("-o").arg(out).args(extra))
+}
+
 #[test]
 fn a_point_far_outside_the_image_is_refused_naming_file_curve_and_limit() {
     // 1e308 once made the warp loop forever; 1e7 took 38 s and 1.4 GB.
@@ -125,14 +141,7 @@ fn a_point_far_outside_the_image_is_refused_naming_file_curve_and_limit() {
     write_line_image(&input);
     for far in ["1e308", "1e7", "-4000"] {
         std::fs::write(&curves, LINE.replace("[80, 40.5]", &format!("[80, {far}]"))).unwrap();
-        let r = run(s
-            .restyle(&[])
-            .args(["apply", "warp"])
-            .arg(&input)
-            .arg("--curves")
-            .arg(&curves)
-            .arg("-o")
-            .arg(&out));
+        let r = apply_warp(&s, &input, Some(&curves), &out, &[]);
         assert_ne!(r.code, 0, "{far}");
         assert!(
             r.stderr.contains("far.json")
@@ -146,15 +155,7 @@ fn a_point_far_outside_the_image_is_refused_naming_file_curve_and_limit() {
     }
     // 16 image sizes out (200 px × 16) is still accepted.
     std::fs::write(&curves, LINE.replace("[80, 40.5]", "[80, -3000]")).unwrap();
-    run(s
-        .restyle(&[])
-        .args(["apply", "warp"])
-        .arg(&input)
-        .arg("--curves")
-        .arg(&curves)
-        .arg("-o")
-        .arg(&out))
-    .expect_code(0);
+    apply_warp(&s, &input, Some(&curves), &out, &[]).expect_code(0);
 }
 
 #[test]
@@ -162,34 +163,13 @@ fn warp_with_nothing_to_move_says_so() {
     let s = Scratch::new();
     let (input, curves, out) = (s.file("in.png"), s.file("c.json"), s.file("out.png"));
     write_line_image(&input);
-    let r = run(s
-        .restyle(&[])
-        .args(["apply", "warp"])
-        .arg(&input)
-        .arg("-o")
-        .arg(&out));
+    let r = apply_warp(&s, &input, None, &out, &[]);
     r.expect_code(0);
     assert!(r.stderr.contains("no curves"), "{}", r.stderr);
     std::fs::write(&curves, r#"{"curves": [{"id": "a", "source": [[20, 60.5], [80, 60.5], [120, 60.5], [180, 60.5]]}]}"#).unwrap();
-    let r = run(s
-        .restyle(&[])
-        .args(["apply", "warp"])
-        .arg(&input)
-        .arg("--curves")
-        .arg(&curves)
-        .arg("-o")
-        .arg(&out));
+    let r = apply_warp(&s, &input, Some(&curves), &out, &[]);
     r.expect_code(0);
     assert!(r.stderr.contains("nothing to move"), "{}", r.stderr);
     // A step under a pixel is taken as one pixel, not refused inside the plugin.
-    let r = run(s
-        .restyle(&[])
-        .args(["apply", "warp"])
-        .arg(&input)
-        .arg("--curves")
-        .arg(&curves)
-        .arg("-o")
-        .arg(&out)
-        .arg("mesh_step=0.5"));
-    r.expect_code(0);
+    apply_warp(&s, &input, Some(&curves), &out, &["mesh_step=0.5"]).expect_code(0);
 }
