@@ -1,12 +1,9 @@
 //! One file through a plan (read, run, write), and many files in parallel.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use restyle_sdk::Document;
 
@@ -16,7 +13,7 @@ use crate::files::{ensure_parent, refuse_overwriting_inputs, same_file};
 use crate::imageio::{is_image_path, output_format, read_image, write_image};
 use crate::pipeline::Plan;
 use crate::registry::Registry;
-use crate::services::{Services, Verbosity};
+use crate::services::{Services, level};
 
 /// The files of one job.
 #[derive(Clone, Debug)]
@@ -58,7 +55,6 @@ pub fn run_job(
     plan: &Plan,
     registry: &Registry,
     files: &JobFiles,
-    verbosity: Verbosity,
     make_services: &dyn Fn(&str) -> Services,
 ) -> Result<Document> {
     files.check()?;
@@ -81,9 +77,11 @@ pub fn run_job(
     let doc = plan.run(registry, doc, &label, make_services)?;
     ensure_parent(&files.output)?;
     let notes = write_image(&files.output, &doc.image)?;
-    let services = Services::new(&label, verbosity);
-    for n in notes {
-        services.print(1, &format!("{}: {n}", files.output.display()));
+    if !notes.is_empty() {
+        let services = make_services(&label);
+        for n in notes {
+            services.print(level::WARNING, &format!("{}: {n}", files.output.display()));
+        }
     }
     if let Some(s) = &files.save_curves {
         ensure_parent(s)?;
@@ -107,8 +105,6 @@ pub struct BatchOptions {
     pub save_curves: bool,
     /// Worker threads (0 = one per core).
     pub jobs: usize,
-    /// What to print.
-    pub verbosity: Verbosity,
     /// Set to stop: running filters are asked to stop, files not started
     /// are skipped.
     pub cancel: Arc<AtomicBool>,
@@ -130,13 +126,26 @@ pub struct BatchReport {
 }
 
 /// What became of one file of a batch.
-enum Outcome {
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Outcome {
     /// Written; whether a filter found nothing.
     Done {
+        /// A filter set `meta.found_nothing` and left no curves.
         found_nothing: bool,
     },
+    /// Not written, for this reason.
     Failed(String),
+    /// Not written: the user asked to stop.
     Cancelled,
+}
+
+/// How a batch shows itself: the services for each file's filters, and a
+/// call as each file ends (from worker threads, in any order).
+pub trait BatchFrontend: Sync {
+    /// Services for one filter call on one file.
+    fn services(&self, label: &str) -> Services;
+    /// `input` ended so.
+    fn file_done(&self, input: &Path, outcome: &Outcome);
 }
 
 /// Expand folders into the images they hold (sorted, not recursive).
@@ -185,6 +194,7 @@ pub fn run_batch(
     registry: &Registry,
     inputs: &[PathBuf],
     opts: &BatchOptions,
+    frontend: &dyn BatchFrontend,
 ) -> Result<BatchReport> {
     let inputs = expand_inputs(inputs)?;
     if inputs.is_empty() {
@@ -219,23 +229,10 @@ pub fn run_batch(
     }
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| Error::io(&opts.out_dir, e))?;
 
-    let bar = if std::io::stderr().is_terminal() && opts.verbosity > Verbosity::Quiet {
-        let b = ProgressBar::new(inputs.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} {elapsed_precise} {msg}")
-                .expect("valid template"),
-        );
-        b.enable_steady_tick(Duration::from_millis(200));
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs)
         .build()
         .map_err(|e| Error::Usage(format!("cannot start worker threads: {e}")))?;
-    let verbosity = opts.verbosity;
     let cancel = &opts.cancel;
     let results: Vec<(PathBuf, Outcome)> = pool.install(|| {
         inputs
@@ -245,15 +242,10 @@ pub fn run_batch(
                     return (input.clone(), Outcome::Cancelled);
                 }
                 let files = batch_files(input, opts);
-                let bar_for_logs = bar.clone();
-                let make = move |label: &str| {
-                    Services::new(label, verbosity)
-                        .with_message_bar(bar_for_logs.clone())
-                        .with_cancel(cancel.clone())
-                };
+                let make = |label: &str| frontend.services(label);
                 // A bug in the host must not end the other files either.
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_job(plan, registry, &files, verbosity, &make)
+                    run_job(plan, registry, &files, &make)
                 }));
                 let r = match r {
                     Ok(Ok(doc)) => Outcome::Done {
@@ -264,16 +256,11 @@ pub fn run_batch(
                     Ok(Err(e)) => Outcome::Failed(e.to_string()),
                     Err(_) => Outcome::Failed("internal error (panic) while processing".to_owned()),
                 };
-                // Files stopped on request are summed up at the end.
-                if let Outcome::Failed(e) = &r {
-                    bar.suspend(|| eprintln!("restyle: failed: {}: {e}", input.display()));
-                }
-                bar.inc(1);
+                frontend.file_done(input, &r);
                 (input.clone(), r)
             })
             .collect()
     });
-    bar.finish_and_clear();
     let mut report = BatchReport::default();
     for (p, r) in results {
         match r {

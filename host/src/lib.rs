@@ -2,7 +2,15 @@
 //!
 //! The Restyle host: finds and loads plugins through the stable ABI of
 //! `restyle-sdk`, reads images and curves files, runs filter chains, and
-//! offers all of it as the `restyle` command line.
+//! offers all of it as the `restyle` command line. The window
+//! (`restyle-gui`) is the second front end on the same library.
+//!
+//! ## Two halves
+//! Everything but [`cli`] and [`terminal`] is front-end neutral: it reports
+//! progress, log lines and asks about cancellation only through
+//! [`services::Frontend`], which each front end implements (the terminal's
+//! bars and stderr, the window's status line and log panel). So the CLI and
+//! the window run the very same registry, pipeline and job code.
 //!
 //! ## How the parts fit
 //! - [`search_path`] says where plugins and templates are looked for;
@@ -15,8 +23,9 @@
 //!   filters' descriptors into a [`pipeline::Plan`] before any work starts;
 //!   [`job`] runs a plan on one file or, in parallel, on many.
 //! - [`services`] are the progress, cancellation and log calls a filter
-//!   makes back into the host; [`help`] and [`templates`] produce listings;
-//!   [`cli`] ties it together.
+//!   makes back into the host, routed to a [`services::Frontend`];
+//!   [`help`] and [`templates`] produce listings.
+//! - [`terminal`] is the command line's frontend; [`cli`] ties it together.
 
 pub mod cli;
 pub mod curves_file;
@@ -30,5 +39,6 @@ pub mod registry;
 pub mod search_path;
 pub mod services;
 pub mod templates;
+pub mod terminal;
 
 pub use error::{Error, Result};

@@ -1,114 +1,120 @@
-//! The host services a running filter reaches through the ABI: progress,
-//! cancellation and logging.
+//! The host services a running filter reaches through the ABI — progress,
+//! cancellation and logging — behind a [`Frontend`] each front end supplies.
+//!
+//! The command line's frontend is [`crate::terminal::Terminal`] (indicatif
+//! bars, stderr); the window supplies its own (a progress bar in the status
+//! line, a log panel, a cancel button). Registry, pipeline and jobs only see
+//! [`Services`], so neither front end re-implements a step.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use abi_stable::std_types::RStr;
-use indicatif::ProgressBar;
 use restyle_sdk::ffi::HostApi;
 
-/// How much the host prints to stderr.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Verbosity {
-    /// Errors only.
-    Quiet,
-    /// Errors and warnings (the default).
-    Normal,
-    /// Plus informational lines.
-    Verbose,
-    /// Plus debug lines.
-    Debug,
-}
+/// Log levels as the ABI numbers them (`0` error … `3` debug).
+pub mod level {
+    /// Something failed.
+    pub const ERROR: u8 = 0;
+    /// Worth the user's attention; work went on.
+    pub const WARNING: u8 = 1;
+    /// What was done.
+    pub const INFO: u8 = 2;
+    /// For whoever debugs a filter.
+    pub const DEBUG: u8 = 3;
 
-impl Verbosity {
-    fn allows(self, level: u8) -> bool {
-        let max = match self {
-            Verbosity::Quiet => 0,
-            Verbosity::Normal => 1,
-            Verbosity::Verbose => 2,
-            Verbosity::Debug => 3,
-        };
-        level <= max
+    /// The level's name, as log lines print it.
+    pub fn name(level: u8) -> &'static str {
+        match level {
+            ERROR => "error",
+            WARNING => "warning",
+            INFO => "info",
+            _ => "debug",
+        }
     }
 }
 
-/// Services for one filter call.
-pub struct Services {
-    label: String,
-    verbosity: Verbosity,
-    bar: Option<ProgressBar>,
-    /// Whether filter progress moves the bar (one file) or only its
-    /// message (a batch, whose bar counts files).
-    bar_tracks_progress: bool,
-    cancel: Arc<AtomicBool>,
+/// What a front end offers running work: where progress and log lines go,
+/// and whether the user asked to stop. Called from worker threads.
+pub trait Frontend: Send + Sync {
+    /// `label` (file and filter) is `fraction` (0..=1) done, now at `message`.
+    fn progress(&self, label: &str, fraction: f32, message: &str);
+    /// A log line at a [`level`].
+    fn log(&self, label: &str, level: u8, message: &str);
+    /// Whether the user asked to stop.
+    fn cancelled(&self) -> bool;
 }
 
-impl Services {
-    /// Services whose log lines start with `label` (file and filter).
-    pub fn new(label: impl Into<String>, verbosity: Verbosity) -> Self {
+/// A frontend that shows nothing and stops when its flag is set: for tests,
+/// scripts and background work whose result is all that matters. Log lines
+/// are kept, so a caller can show them afterwards.
+#[derive(Default)]
+pub struct Quiet {
+    cancel: Arc<AtomicBool>,
+    lines: std::sync::Mutex<Vec<(u8, String)>>,
+}
+
+impl Quiet {
+    /// Stopped when `cancel` is set.
+    pub fn with_cancel(cancel: Arc<AtomicBool>) -> Self {
         Self {
-            label: label.into(),
-            verbosity,
-            bar: None,
-            bar_tracks_progress: false,
-            cancel: Arc::new(AtomicBool::new(false)),
+            cancel,
+            lines: Default::default(),
         }
     }
 
-    /// Show the filter's progress on this bar (positions 0..=1000).
-    pub fn with_bar(mut self, bar: ProgressBar) -> Self {
-        self.bar = Some(bar);
-        self.bar_tracks_progress = true;
-        self
+    /// The log lines so far, with their level, as `label: message`.
+    pub fn lines(&self) -> Vec<(u8, String)> {
+        self.lines.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+}
+
+impl Frontend for Quiet {
+    fn progress(&self, _: &str, _: f32, _: &str) {}
+
+    fn log(&self, label: &str, level: u8, message: &str) {
+        if let Ok(mut l) = self.lines.lock() {
+            l.push((level, format!("{label}: {message}")));
+        }
     }
 
-    /// Show the filter's progress only as this bar's message (the bar's
-    /// position belongs to someone else, e.g. a batch's file count).
-    pub fn with_message_bar(mut self, bar: ProgressBar) -> Self {
-        self.bar = Some(bar);
-        self.bar_tracks_progress = false;
-        self
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
     }
+}
 
-    /// Share a cancellation flag (set it to ask the filter to stop).
-    pub fn with_cancel(mut self, cancel: Arc<AtomicBool>) -> Self {
-        self.cancel = cancel;
-        self
+/// Services for one filter call: a label (file and filter) and the
+/// frontend its calls go to.
+#[derive(Clone)]
+pub struct Services {
+    label: String,
+    frontend: Arc<dyn Frontend>,
+}
+
+impl Services {
+    /// Services whose progress and log lines carry `label`.
+    pub fn new(label: impl Into<String>, frontend: Arc<dyn Frontend>) -> Self {
+        Self {
+            label: label.into(),
+            frontend,
+        }
     }
 
     /// Whether the user asked to stop.
     pub fn is_cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
+        self.frontend.cancelled()
     }
 
-    /// Print a line at a log level, keeping any progress bar intact.
+    /// A log line at a [`level`] from the host itself.
     pub fn print(&self, level: u8, message: &str) {
-        if !self.verbosity.allows(level) {
-            return;
-        }
-        let kind = match level {
-            0 => "error",
-            1 => "warning",
-            2 => "info",
-            _ => "debug",
-        };
-        let line = format!("restyle: {}: {kind}: {message}", self.label);
-        match &self.bar {
-            Some(b) => b.suspend(|| eprintln!("{line}")),
-            None => eprintln!("{line}"),
-        }
+        self.frontend.log(&self.label, level, message);
     }
 }
 
 impl HostApi for Services {
     fn progress(&self, fraction: f32, message: RStr<'_>) {
-        if let Some(b) = &self.bar {
-            if self.bar_tracks_progress {
-                b.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
-            }
-            b.set_message(format!("{}: {}", self.label, message.as_str()));
-        }
+        self.frontend
+            .progress(&self.label, fraction.clamp(0.0, 1.0), message.as_str());
     }
 
     fn cancelled(&self) -> bool {
