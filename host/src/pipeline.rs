@@ -6,6 +6,11 @@
 //! filter = "overlay"
 //! line_width = 3.0
 //! ```
+//!
+//! A step with `enabled = false` is kept (the window toggles steps) but not
+//! run. [`Plan::to_toml`] writes a plan back; reading what it wrote gives
+//! the same plan, so a chain saved from the window runs unchanged with
+//! `restyle run` and `restyle batch`.
 
 use std::path::Path;
 
@@ -18,23 +23,33 @@ use crate::registry::Registry;
 use crate::services::Services;
 
 /// One checked step.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Step {
     /// Filter id.
     pub filter: String,
     /// Every parameter, checked and defaulted.
     pub params: Params,
+    /// Whether the step runs (`enabled = false` in a file skips it).
+    pub enabled: bool,
 }
 
 /// A checked pipeline, ready to run on any number of documents.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Plan {
+    /// The file's `name`, if any.
+    pub name: Option<String>,
+    /// The file's `description`, if any.
+    pub description: Option<String>,
     /// The steps in order.
     pub steps: Vec<Step>,
 }
 
 /// Keys allowed at the top of a pipeline file besides `step`.
 const TOP_LEVEL: &[&str] = &["step", "name", "description"];
+
+/// The key of a step that turns it off; no filter may take a parameter so
+/// named.
+pub const ENABLED: &str = "enabled";
 
 /// Parse `key=value` arguments of `restyle apply` against a filter.
 pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result<Plan> {
@@ -53,9 +68,12 @@ pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result
         .resolve(given)
         .map_err(|e| Error::Param(format!("filter \"{filter}\": {e}")))?;
     Ok(Plan {
+        name: None,
+        description: None,
         steps: vec![Step {
             filter: filter.to_owned(),
             params,
+            enabled: true,
         }],
     })
 }
@@ -66,6 +84,18 @@ fn toml_to_json(v: &toml::Value) -> Option<Value> {
         toml::Value::Integer(i) => Value::from(*i),
         toml::Value::Float(f) => Value::from(*f),
         toml::Value::Boolean(b) => Value::from(*b),
+        _ => return None,
+    })
+}
+
+fn json_to_toml(v: &Value) -> Option<toml::Value> {
+    Some(match v {
+        Value::String(s) => toml::Value::String(s.clone()),
+        Value::Bool(b) => toml::Value::Boolean(*b),
+        Value::Number(n) => match n.as_i64() {
+            Some(i) => toml::Value::Integer(i),
+            None => toml::Value::Float(n.as_f64()?),
+        },
         _ => return None,
     })
 }
@@ -99,7 +129,17 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
     if steps.is_empty() {
         return Err("no steps: add at least one [[step]] with a filter".to_owned());
     }
-    let mut plan = Plan { steps: Vec::new() };
+    let mut plan = Plan {
+        name: table
+            .get("name")
+            .and_then(|v| v.as_str())
+            .map(str::to_owned),
+        description: table
+            .get("description")
+            .and_then(|v| v.as_str())
+            .map(str::to_owned),
+        steps: Vec::new(),
+    };
     for (i, step) in steps.iter().enumerate() {
         let n = i + 1;
         let t = step
@@ -113,8 +153,20 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
         let (_, desc) = registry
             .find(filter)
             .map_err(|e| format!("step {n}: {e}"))?;
+        let enabled = match t.get(ENABLED) {
+            None => true,
+            Some(toml::Value::Boolean(b)) => *b,
+            Some(_) => {
+                return Err(format!(
+                    "step {n} ({filter}), key \"{ENABLED}\": expected true or false"
+                ));
+            }
+        };
         let mut values = Vec::new();
-        for (k, v) in t.iter().filter(|(k, _)| k.as_str() != "filter") {
+        for (k, v) in t
+            .iter()
+            .filter(|(k, _)| k.as_str() != "filter" && k.as_str() != ENABLED)
+        {
             let json = toml_to_json(v).ok_or_else(|| {
                 format!("step {n} ({filter}), key \"{k}\": expected a number, bool or string")
             })?;
@@ -126,12 +178,45 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
         plan.steps.push(Step {
             filter: filter.to_owned(),
             params,
+            enabled,
         });
     }
     Ok(plan)
 }
 
 impl Plan {
+    /// The plan as a pipeline file: every parameter written (so the file
+    /// does not change meaning when a filter's defaults do), disabled
+    /// steps with `enabled = false`.
+    pub fn to_toml(&self) -> String {
+        let mut top = toml::Table::new();
+        if let Some(n) = &self.name {
+            top.insert("name".into(), n.clone().into());
+        }
+        if let Some(d) = &self.description {
+            top.insert("description".into(), d.clone().into());
+        }
+        let steps: Vec<toml::Value> = self
+            .steps
+            .iter()
+            .map(|s| {
+                let mut t = toml::Table::new();
+                t.insert("filter".into(), s.filter.clone().into());
+                if !s.enabled {
+                    t.insert(ENABLED.into(), false.into());
+                }
+                for (k, v) in &s.params.0 {
+                    if let Some(v) = json_to_toml(v) {
+                        t.insert(k.clone(), v);
+                    }
+                }
+                toml::Value::Table(t)
+            })
+            .collect();
+        top.insert("step".into(), toml::Value::Array(steps));
+        toml::to_string(&top).expect("a table of plain values serialises")
+    }
+
     /// Run every step in order on a document.
     ///
     /// `label` names the document in log lines; `make_services` builds the
@@ -144,7 +229,7 @@ impl Plan {
         make_services: &dyn Fn(&str) -> Services,
     ) -> Result<Document> {
         let many = self.steps.len() > 1;
-        for (i, step) in self.steps.iter().enumerate() {
+        for (i, step) in self.steps.iter().enumerate().filter(|(_, s)| s.enabled) {
             let tag = if many {
                 format!("{label}: step {} ({})", i + 1, step.filter)
             } else {
