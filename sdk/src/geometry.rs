@@ -345,6 +345,30 @@ impl BezierChain {
             .unwrap_or(BoundingBox::around(self.start()))
     }
 
+    /// The point at normalised arc length `u` in `[0, 1]`, given this
+    /// chain's arc samples (from [`Self::sample_by_arc_step`], fine enough
+    /// for the accuracy wanted): the parameter is interpolated between the
+    /// samples, then evaluated, so the point is exactly on the curve. How
+    /// the warp pairs source and target points, and how the preview places
+    /// mesh vertices on a target.
+    pub fn at_arc_fraction(&self, samples: &[ArcSample], u: f64) -> Point {
+        let total = samples.last().map_or(0.0, |s| s.arc);
+        if total <= 0.0 || samples.len() < 2 {
+            return self.start();
+        }
+        let s = u.clamp(0.0, 1.0) * total;
+        let k = samples
+            .partition_point(|a| a.arc < s)
+            .clamp(1, samples.len() - 1);
+        let (a, b) = (samples[k - 1], samples[k]);
+        let f = if b.arc > a.arc {
+            (s - a.arc) / (b.arc - a.arc)
+        } else {
+            0.0
+        };
+        self.eval(a.param + (b.param - a.param) * f)
+    }
+
     /// Samples from start to end, consecutive ones at most `step` apart
     /// along the curve and spaced evenly in arc length. Always includes both
     /// endpoints; a zero-length chain gives just its start.

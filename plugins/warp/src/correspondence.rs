@@ -23,22 +23,7 @@ pub struct Pair {
 /// Point at normalised arc length `u` in `[0, 1]` of a chain, given its
 /// arc samples.
 pub(crate) fn at_fraction(chain: &BezierChain, samples: &[ArcSample], u: f64) -> Point {
-    let total = samples.last().map_or(0.0, |s| s.arc);
-    if total <= 0.0 {
-        return chain.start();
-    }
-    let s = u.clamp(0.0, 1.0) * total;
-    let k = samples
-        .partition_point(|a| a.arc < s)
-        .clamp(1, samples.len() - 1);
-    let (a, b) = (samples[k - 1], samples[k]);
-    let f = if b.arc > a.arc {
-        (s - a.arc) / (b.arc - a.arc)
-    } else {
-        0.0
-    };
-    // Interpolate the parameter, then evaluate: exact on the curve.
-    chain.eval(a.param + (b.param - a.param) * f)
+    chain.at_arc_fraction(samples, u)
 }
 
 /// Pairs by normalised arc length, target sampled every `step` px or finer.
