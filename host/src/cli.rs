@@ -3,21 +3,19 @@
 //! Exit status: 0 on success, 1 when the work failed (a bad file, a failed
 //! filter, any failed file of a batch), 2 for a malformed command line.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 use clap::{ArgAction, CommandFactory, Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::{Error, Result};
 use crate::help;
 use crate::job::{BatchOptions, JobFiles, run_batch, run_job};
 use crate::pipeline::{Plan, read_pipeline, single_step};
 use crate::registry::Registry;
-use crate::services::{Services, Verbosity};
+use crate::services::Services;
+use crate::terminal::{Terminal, TerminalBatch, Verbosity};
 
 /// Restyle: reshape product photos by their character lines.
 #[derive(Parser, Debug)]
@@ -35,6 +33,18 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Open the window (`restyle-gui`, next to this executable): edit the
+    /// curves with a live preview, chain filters.
+    Gui {
+        /// Image to open.
+        image: Option<PathBuf>,
+        /// Curves file to load with it.
+        #[arg(long)]
+        curves: Option<PathBuf>,
+        /// Pipeline file to load as the chain.
+        #[arg(long)]
+        pipeline: Option<PathBuf>,
+    },
     /// List the filters of every plugin found, with their parameters.
     Plugins {
         /// Machine-readable output.
@@ -135,25 +145,16 @@ fn run_single(
     cancel: &Arc<AtomicBool>,
 ) -> Result<()> {
     // A progress bar for the filter's own progress, only on a terminal.
-    let bar = if std::io::stderr().is_terminal() && v > Verbosity::Quiet {
-        let b = ProgressBar::new(1000);
-        b.set_style(
-            ProgressStyle::with_template("{spinner} {bar:30} {percent:>3}% {msg}")
-                .expect("valid template"),
-        );
-        b.enable_steady_tick(Duration::from_millis(120));
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = crate::terminal::bar(v, 1000, "{spinner} {bar:30} {percent:>3}% {msg}", 120);
     let make = |label: &str| {
         bar.set_position(0);
         bar.set_message(label.to_owned());
-        Services::new(label, v)
-            .with_bar(bar.clone())
-            .with_cancel(cancel.clone())
+        Services::new(
+            label,
+            Arc::new(Terminal::new(v, cancel.clone()).with_bar(bar.clone())),
+        )
     };
-    let out = run_job(plan, reg, &files, v, &make);
+    let out = run_job(plan, reg, &files, &make);
     bar.finish_and_clear();
     let doc = out?;
     if v >= Verbosity::Verbose {
@@ -186,6 +187,11 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             }
             Ok(0)
         }
+        Command::Gui {
+            image,
+            curves,
+            pipeline,
+        } => start_gui(image, curves, pipeline),
         Command::Templates { json } => {
             let list = crate::templates::discover();
             if json {
@@ -284,10 +290,13 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
                 curves_dir,
                 save_curves,
                 jobs,
-                verbosity: v,
                 cancel: cancel.clone(),
             };
-            let report = run_batch(&plan, &reg, &inputs, &opts)?;
+            let files = crate::job::expand_inputs(&inputs)?.len();
+            let frontend = TerminalBatch::new(v, cancel.clone(), files);
+            let report = run_batch(&plan, &reg, &inputs, &opts, &frontend);
+            frontend.finish();
+            let report = report?;
             let (failed, cancelled) = (&report.failed, &report.cancelled);
             if v > Verbosity::Quiet || !failed.is_empty() || !cancelled.is_empty() {
                 let done = if report.found_nothing.is_empty() {
@@ -322,6 +331,39 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             })
         }
     }
+}
+
+/// The window is its own executable, so the command line stays small and
+/// starts fast; `restyle gui` runs it with the same arguments and waits.
+fn start_gui(
+    image: Option<PathBuf>,
+    curves: Option<PathBuf>,
+    pipeline: Option<PathBuf>,
+) -> Result<i32> {
+    let exe = std::env::current_exe()
+        .ok()
+        .and_then(|p| {
+            p.parent()
+                .map(|d| d.join(format!("restyle-gui{}", std::env::consts::EXE_SUFFIX)))
+        })
+        .filter(|p| p.is_file())
+        .ok_or_else(|| {
+            Error::Usage(
+                "the window is not built next to this executable: run `cargo xtask gui`, or \
+                 `cargo build --release -p restyle-gui`"
+                    .to_owned(),
+            )
+        })?;
+    let mut cmd = std::process::Command::new(&exe);
+    cmd.args(image.iter().map(|p| p.as_os_str()));
+    if let Some(c) = curves {
+        cmd.arg("--curves").arg(c);
+    }
+    if let Some(p) = pipeline {
+        cmd.arg("--pipeline").arg(p);
+    }
+    let status = cmd.status().map_err(|e| Error::io(&exe, e))?;
+    Ok(status.code().unwrap_or(1))
 }
 
 /// Exit status after Ctrl-C (128 + SIGINT, as shells report it).

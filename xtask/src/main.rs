@@ -208,6 +208,153 @@ fn demo() -> Result<(), String> {
     Ok(())
 }
 
+/// What the window's tests need on a fresh Debian machine: a software
+/// GPU (kittest's snapshots and the real window render with wgpu on
+/// lavapipe/llvmpipe), Xvfb, and the tools that drive and photograph it.
+const DISPLAY_PACKAGES: &[&str] = &[
+    "xvfb",
+    "xdotool",
+    "imagemagick",
+    "mesa-vulkan-drivers",
+    "libgl1-mesa-dri",
+    "libegl1",
+    "libxkbcommon-x11-0",
+    "libx11-xcb1",
+    "libxcursor1",
+    "libxi6",
+    "libxrandr2",
+];
+
+fn missing_packages() -> Vec<&'static str> {
+    DISPLAY_PACKAGES
+        .iter()
+        .copied()
+        .filter(|p| {
+            !Command::new("dpkg-query")
+                .args(["-W", "-f=${Status}", p])
+                .output()
+                .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains("install ok installed"))
+        })
+        .collect()
+}
+
+/// Install what the window tests need (Debian, as root), once.
+fn ensure_packages() -> Result<(), String> {
+    let missing = missing_packages();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    if Command::new("apt-get").arg("--version").output().is_err() {
+        return Err(format!(
+            "missing {} and no apt-get to install them",
+            missing.join(" ")
+        ));
+    }
+    eprintln!(
+        "xtask: installing for the window tests: {}",
+        missing.join(" ")
+    );
+    let install = |update: bool| {
+        if update {
+            let _ = Command::new("apt-get").args(["update", "-q"]).status();
+        }
+        Command::new("apt-get")
+            .args(["install", "-y", "-q", "--no-install-recommends"])
+            .args(&missing)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if install(false) || install(true) {
+        Ok(())
+    } else {
+        Err(format!("apt-get could not install {}", missing.join(" ")))
+    }
+}
+
+/// An Xvfb server for the test run, stopped when dropped.
+struct Display {
+    server: Option<std::process::Child>,
+    name: Result<String, String>,
+    runtime: PathBuf,
+}
+
+impl Display {
+    fn start() -> Self {
+        let runtime = std::env::temp_dir().join(format!("restyle-xdg-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&runtime);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&runtime, std::fs::Permissions::from_mode(0o700));
+        }
+        let started = ensure_packages().and_then(|_| {
+            // A display number nobody uses.
+            let n = (90..200)
+                .find(|n| {
+                    !Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
+                        && !Path::new(&format!("/tmp/.X{n}-lock")).exists()
+                })
+                .ok_or("no free X display number")?;
+            let name = format!(":{n}");
+            let child = Command::new("Xvfb")
+                .args([
+                    name.as_str(),
+                    "-screen",
+                    "0",
+                    "1600x1000x24",
+                    "-nolisten",
+                    "tcp",
+                ])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .map_err(|e| format!("Xvfb: {e}"))?;
+            let socket = format!("/tmp/.X11-unix/X{n}");
+            for _ in 0..100 {
+                if Path::new(&socket).exists() {
+                    return Ok((child, name));
+                }
+                std::thread::sleep(std::time::Duration::from_millis(100));
+            }
+            Err("Xvfb did not start".to_owned())
+        });
+        match started {
+            Ok((child, name)) => Self {
+                server: Some(child),
+                name: Ok(name),
+                runtime,
+            },
+            Err(e) => {
+                eprintln!("xtask: warning: no X display, the real-window test is skipped: {e}");
+                Self {
+                    server: None,
+                    name: Err(e),
+                    runtime,
+                }
+            }
+        }
+    }
+
+    fn apply(&self, cmd: &mut Command) {
+        cmd.env("XDG_RUNTIME_DIR", &self.runtime);
+        match &self.name {
+            Ok(n) => cmd.env("RESTYLE_XVFB_DISPLAY", n),
+            Err(e) => cmd.env("RESTYLE_XVFB_SKIP", e),
+        };
+    }
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        if let Some(c) = &mut self.server {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        let _ = std::fs::remove_dir_all(&self.runtime);
+    }
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
@@ -216,11 +363,19 @@ fn main() -> ExitCode {
         Some("gallery") => stage(true).and_then(|_| {
             run(cargo().args(["run", "--release", "-p", "restyle-semantic-gallery"]))
         }),
-        Some("test") => {
-            stage(false).and_then(|_| run(cargo().args(["test", "--workspace"]).args(&args[1..])))
-        }
+        Some("gui") => stage(true).and_then(|out| {
+            run(cargo().args(["build", "--release", "-p", "restyle-gui"]))?;
+            run(Command::new(out.join("restyle")).arg("gui").args(&args[1..]))
+        }),
+        Some("test") => stage(false).and_then(|_| {
+            let display = Display::start();
+            let mut test = cargo();
+            test.args(["test", "--workspace"]).args(&args[1..]);
+            display.apply(&mut test);
+            run(&mut test)
+        }),
         _ => Err(
-            "usage: cargo xtask (stage [--release] | demo | gallery | test [cargo test args])"
+            "usage: cargo xtask (stage [--release] | demo | gallery | gui [IMAGE] [--curves F] | test [cargo test args])"
                 .into(),
         ),
     };

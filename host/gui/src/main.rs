@@ -1,0 +1,87 @@
+//! `restyle-gui [IMAGE] [--curves FILE] [--pipeline FILE]`: the Restyle
+//! window (also started as `restyle gui`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use restyle_gui::app::{Options, RestyleApp};
+use restyle_host::registry::Registry;
+
+const USAGE: &str = "usage: restyle gui [IMAGE] [--curves FILE] [--pipeline FILE]";
+
+fn parse(args: &[String]) -> Result<Options, String> {
+    let mut o = Options {
+        settings: restyle_gui::settings::Settings::path(),
+        ..Options::default()
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "-h" | "--help" => return Err(String::new()),
+            "--curves" | "--pipeline" => {
+                let v = it
+                    .next()
+                    .ok_or_else(|| format!("{a} needs a file"))
+                    .map(PathBuf::from)?;
+                if a == "--curves" {
+                    o.curves = Some(v);
+                } else {
+                    o.pipeline = Some(v);
+                }
+            }
+            s if s.starts_with('-') => return Err(format!("unknown option {s}")),
+            s if o.image.is_none() => o.image = Some(PathBuf::from(s)),
+            s => return Err(format!("one image at a time (also given: {s})")),
+        }
+    }
+    // Files are checked now, so a typo is said on the terminal too.
+    for p in [&o.image, &o.curves, &o.pipeline].into_iter().flatten() {
+        if !p.is_file() {
+            return Err(format!("{}: no such file", p.display()));
+        }
+    }
+    Ok(o)
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let options = match parse(&args) {
+        Ok(o) => o,
+        Err(e) if e.is_empty() => {
+            println!("{USAGE}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("restyle gui: {e}\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    let size = options
+        .settings
+        .as_deref()
+        .map(|p| restyle_gui::settings::Settings::load(p).0)
+        .and_then(|s| s.window)
+        .unwrap_or([1400.0, 900.0]);
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("Restyle")
+            .with_inner_size(size)
+            .with_drag_and_drop(true),
+        ..Default::default()
+    };
+    let r = eframe::run_native(
+        "Restyle",
+        native,
+        Box::new(move |cc| {
+            let registry = Registry::discover();
+            Ok(Box::new(RestyleApp::new(&cc.egui_ctx, registry, options)))
+        }),
+    );
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("restyle gui: cannot open a window: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
