@@ -555,9 +555,10 @@ impl RestyleApp {
             let map = if self.state.curves.is_empty() {
                 None
             } else {
+                let params = crate::preview::preview_params(&self.warp_params(), w, h);
                 match self
                     .registry
-                    .open_map("warp", w, h, &self.state.curves, &self.warp_params())
+                    .open_map("warp", w, h, &self.state.curves, &params)
                 {
                     Ok(m) => Some(m),
                     Err(e) => {
@@ -980,7 +981,7 @@ impl RestyleApp {
                     let mut v = params
                         .get(&spec.key)
                         .cloned()
-                        .unwrap_or_else(|| widgets::default_value(spec));
+                        .unwrap_or_else(|| spec.kind.default_value());
                     if widgets::show(ui, spec, &mut v, &labels, &mut |_| {}) {
                         params.insert(spec.key.clone(), v);
                         changed = true;
@@ -1516,7 +1517,7 @@ impl RestyleApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.confirm_quit = true;
         }
-        let width = self.settings.panel_width.unwrap_or(330.0);
+        let width = self.settings.panel_width.unwrap_or(360.0);
         let panel = egui::Panel::left("side")
             .default_size(width)
             .resizable(true)

@@ -99,9 +99,31 @@ pub fn signed_area(a: Point, b: Point, c: Point) -> f64 {
     (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)
 }
 
-/// The curves' arc samples, once per curve (source and target).
-fn arc_tables(chains: &[&BezierChain]) -> Vec<Vec<ArcSample>> {
-    chains.iter().map(|c| c.sample_by_arc_step(0.5)).collect()
+/// Arc samples this far apart place a vertex on its target within far
+/// less than 0.01 px (the parameter is interpolated between samples, then
+/// evaluated on the curve).
+const TABLE_STEP: f64 = 2.0;
+
+/// The map service's grid for the preview: at most this many nodes across
+/// the longer side (the full warp's own grid may be finer).
+pub const PREVIEW_NODES_ACROSS: f64 = 200.0;
+
+/// The warp parameters the preview's map session is opened with: the
+/// chain's warp settings, with a grid no finer than
+/// [`PREVIEW_NODES_ACROSS`] nodes across and the coarsest curve sampling.
+/// The preview needs no more: its vertices on curves are put on the
+/// targets exactly, the rest are bilinear in these nodes (and
+/// `preview-bench` reports how far that is from the full-quality map).
+pub fn preview_params(full: &restyle_sdk::Params, width: u32, height: u32) -> restyle_sdk::Params {
+    let longest = width.max(height) as f64;
+    let given = full.f64("mesh_step").unwrap_or(0.0);
+    // The warp's own automatic step (4 px per 1500 px of picture).
+    let auto = 4.0 * (longest / 1500.0).max(1.0);
+    let step = if given > 0.0 { given } else { auto }.max(longest / PREVIEW_NODES_ACROSS);
+    let mut p = full.clone();
+    p.0.insert("mesh_step".into(), serde_json::json!(step.min(64.0)));
+    p.0.insert("arc_step".into(), serde_json::json!(2.0));
+    p
 }
 
 impl PreviewMesh {
@@ -251,12 +273,22 @@ impl PreviewMesh {
                 }
             })
             .collect();
-        let tables = arc_tables(&held);
         // A curve going nowhere keeps its vertices exactly where they are.
         let still: Vec<bool> = curves
             .iter()
             .zip(&held)
             .map(|(c, h)| **h == c.source)
+            .collect();
+        let tables: Vec<Vec<ArcSample>> = held
+            .iter()
+            .zip(&still)
+            .map(|(c, s)| {
+                if *s {
+                    Vec::new()
+                } else {
+                    c.sample_by_arc_step(TABLE_STEP)
+                }
+            })
             .collect();
         let nx = map.xs.len();
         self.source

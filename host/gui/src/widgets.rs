@@ -78,20 +78,6 @@ pub fn widget_for(spec: &ParamSpec) -> Widget {
     }
 }
 
-/// The descriptor's default as a JSON value.
-pub fn default_value(spec: &ParamSpec) -> Value {
-    match &spec.kind {
-        ParamKind::Float { default, .. } => Value::from(*default),
-        ParamKind::Int { default, .. } => Value::from(*default),
-        ParamKind::Bool { default } => Value::from(*default),
-        ParamKind::Choice { default, .. }
-        | ParamKind::CurveLabel { default }
-        | ParamKind::File { default }
-        | ParamKind::Text { default } => Value::from(default.as_str()),
-        ParamKind::Unknown => Value::from(""),
-    }
-}
-
 /// Draw the widget for `spec` editing `value`; whether it changed.
 /// `labels` are the curve labels in the document, for curve-label
 /// parameters; `pick_file` is called when the file button is pressed.
@@ -156,8 +142,10 @@ pub fn show(
                 .find(|(id, _)| *id == cur)
                 .map(|(_, l)| l.clone())
                 .unwrap_or_else(|| cur.clone());
-            let r = egui::ComboBox::from_label(label)
-                .selected_text(shown)
+            // Long choice names are shortened in the closed box (the list
+            // shows them whole), so the panel keeps its width.
+            let r = egui::ComboBox::new(&spec.key, label)
+                .selected_text(shorten(&shown, 30))
                 .show_ui(ui, |ui| {
                     for (id, l) in &choices {
                         ui.selectable_value(&mut cur, id.clone(), l);
@@ -220,6 +208,17 @@ pub fn show(
     changed
 }
 
+/// At most `n` characters, with an ellipsis when cut.
+fn shorten(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_owned()
+    } else {
+        let mut t: String = s.chars().take(n - 1).collect();
+        t.push('…');
+        t
+    }
+}
+
 trait IntegerOr {
     fn integer_or(self, integer: bool) -> Self;
 }
@@ -278,8 +277,6 @@ mod tests {
                 ("pin".into(), "Pin".into())
             ])
         );
-        assert_eq!(default_value(&c), Value::from("follow"));
-        assert_eq!(default_value(&i), Value::from(8));
         let mut file = f.clone();
         file.kind = ParamKind::File {
             default: String::new(),
@@ -295,6 +292,14 @@ mod tests {
             default: String::new(),
         };
         assert_eq!(widget_for(&file), Widget::CurveLabel);
+    }
+
+    #[test]
+    fn long_choice_names_are_shortened_in_the_closed_box() {
+        assert_eq!(shorten("Harmonic", 30), "Harmonic");
+        let s = shorten("Harmonic (local; may kink across a moved curve)", 30);
+        assert_eq!(s.chars().count(), 30);
+        assert!(s.ends_with('…'));
     }
 
     #[test]

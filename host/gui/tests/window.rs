@@ -186,6 +186,19 @@ fn a_filter_panel_is_built_from_the_descriptor() {
     h.get_by_label_contains("Smoothness");
     h.get_by_label_contains("Joints");
     h.snapshot("filter_panel");
+    // A step added from the list gets its panel too: semantic's characters
+    // are a choice and its amount a slider, with no GUI code of its own.
+    let steps = app(&h).state.plan.steps.len();
+    h.get_by_label("step").click();
+    h.run_steps(2);
+    h.get_by_label("semantic").click();
+    h.run_steps(2);
+    h.get_by_label("Add step").click();
+    h.run_steps(2);
+    assert_eq!(app(&h).state.plan.steps.len(), steps + 1);
+    assert_eq!(app(&h).state.plan.steps[steps].filter, "semantic");
+    h.get_by_label_contains("Character");
+    assert!(h.query_all_by_label_contains("Amount").count() >= 1);
 }
 
 #[test]
