@@ -362,8 +362,19 @@ fn start_gui(
     if let Some(p) = pipeline {
         cmd.arg("--pipeline").arg(p);
     }
-    let status = cmd.status().map_err(|e| Error::io(&exe, e))?;
-    Ok(status.code().unwrap_or(1))
+    // On Unix the window takes this process's place, so signals and a
+    // kill reach it directly; elsewhere run it and pass its status on.
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        let e = cmd.exec();
+        Err(Error::io(&exe, e))
+    }
+    #[cfg(not(unix))]
+    {
+        let status = cmd.status().map_err(|e| Error::io(&exe, e))?;
+        Ok(status.code().unwrap_or(1))
+    }
 }
 
 /// Exit status after Ctrl-C (128 + SIGINT, as shells report it).

@@ -126,6 +126,8 @@ pub struct RestyleApp {
     quit_after_save: bool,
     allow_quit: bool,
     add_mode: bool,
+    /// The step and parameter a file chooser is open for.
+    param_file: Option<(usize, String)>,
     new_step: String,
     canvas: Rect,
 }
@@ -173,6 +175,7 @@ impl RestyleApp {
             quit_after_save: false,
             allow_quit: false,
             add_mode: false,
+            param_file: None,
             new_step: "warp".into(),
             canvas: Rect::NOTHING,
         };
@@ -457,6 +460,18 @@ impl RestyleApp {
             FilePurpose::SavePipeline => {
                 let text = self.state.plan.to_toml();
                 self.write_text(&path, &text);
+            }
+            FilePurpose::Parameter => {
+                if let Some((step, key)) = self.param_file.take()
+                    && step < self.state.plan.steps.len()
+                {
+                    self.record();
+                    self.state.plan.steps[step]
+                        .params
+                        .0
+                        .insert(key, Value::from(path.display().to_string()));
+                    self.generation += 1;
+                }
             }
         }
     }
@@ -976,16 +991,25 @@ impl RestyleApp {
             .show(ui, |ui| {
                 let before = self.state.clone();
                 let mut changed = false;
+                let mut open_chooser = false;
                 for spec in &desc.params {
                     let params = &mut self.state.plan.steps[i].params.0;
                     let mut v = params
                         .get(&spec.key)
                         .cloned()
                         .unwrap_or_else(|| spec.kind.default_value());
-                    if widgets::show(ui, spec, &mut v, &labels, &mut |_| {}) {
+                    let mut pick = false;
+                    if widgets::show(ui, spec, &mut v, &labels, &mut |_| pick = true) {
                         params.insert(spec.key.clone(), v);
                         changed = true;
                     }
+                    if pick {
+                        self.param_file = Some((i, spec.key.clone()));
+                        open_chooser = true;
+                    }
+                }
+                if open_chooser {
+                    self.choose(FilePurpose::Parameter);
                 }
                 if changed {
                     self.history.record(&before);
@@ -1517,6 +1541,9 @@ impl RestyleApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.confirm_quit = true;
         }
+        if let Some(r) = ctx.input(|i| i.viewport().inner_rect) {
+            self.settings.window = Some([r.width(), r.height()]);
+        }
         let width = self.settings.panel_width.unwrap_or(360.0);
         let panel = egui::Panel::left("side")
             .default_size(width)
@@ -1587,12 +1614,12 @@ impl RestyleApp {
         if typing {
             return;
         }
-        let (del, fit, one, tab, enter, esc) = ctx.input(|i| {
+        let (del, fit, one, before, enter, esc) = ctx.input(|i| {
             (
                 i.key_pressed(Key::Delete) || i.key_pressed(Key::Backspace),
                 i.key_pressed(Key::F),
                 i.key_pressed(Key::Num1),
-                i.key_pressed(Key::Tab),
+                i.key_pressed(Key::B),
                 i.key_pressed(Key::Enter),
                 i.key_pressed(Key::Escape),
             )
@@ -1609,7 +1636,7 @@ impl RestyleApp {
         if one && let Some(v) = self.view {
             self.view = Some(v.actual_size(self.canvas));
         }
-        if tab {
+        if before {
             self.show = if self.show == Show::Before {
                 Show::Edit
             } else {

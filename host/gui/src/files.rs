@@ -22,6 +22,8 @@ pub enum Purpose {
     OpenPipeline,
     /// Where to save the chain as a pipeline file.
     SavePipeline,
+    /// A file for a filter's file parameter.
+    Parameter,
 }
 
 impl Purpose {
@@ -36,6 +38,7 @@ impl Purpose {
             Purpose::ExportImage => "Export image",
             Purpose::OpenPipeline => "Load chain",
             Purpose::SavePipeline => "Save chain",
+            Purpose::Parameter => "Choose a file",
         }
     }
 
@@ -56,6 +59,7 @@ impl Purpose {
             Purpose::OpenCurves | Purpose::SaveCurves => &["json"],
             Purpose::ExportSvg | Purpose::ImportSvg => &["svg"],
             Purpose::OpenPipeline | Purpose::SavePipeline => &["toml"],
+            Purpose::Parameter => &[],
         }
     }
 }
@@ -101,6 +105,7 @@ impl Chooser {
                     }
                     let is_dir = e.path().is_dir();
                     let shown = is_dir
+                        || exts.is_empty()
                         || Path::new(&name)
                             .extension()
                             .and_then(|x| x.to_str())

@@ -2,7 +2,7 @@
 //! starts Xvfb and passes its display in `RESTYLE_XVFB_DISPLAY`. The test
 //! starts `restyle gui` on the sample car as a user would, waits for the
 //! window, takes a screenshot of the screen (`target/xvfb/`), switches to
-//! the before view with Tab, and checks what is on screen.
+//! the before view with B, and checks what is on screen.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -93,25 +93,38 @@ fn the_window_opens_on_a_real_display_and_shows_the_picture() {
         );
         std::thread::sleep(Duration::from_millis(250));
     };
-    // Its first frames, with the picture uploaded.
-    std::thread::sleep(Duration::from_secs(4));
-    let edit = screenshot(&display, &out_dir.join("window.png"));
-    let paint = red(&edit);
-    assert!(paint > 20_000, "the car is on screen: {paint} red pixels");
+    // Its first frames with the picture (a debug build compiles its
+    // shaders on a software GPU first: allow for it, then settle).
+    let shot = out_dir.join("window.png");
+    let mut edit = screenshot(&display, &shot);
+    while red(&edit) < 20_000 {
+        assert!(
+            start.elapsed() < Duration::from_secs(180),
+            "the car is not on screen after 180 s: {} red pixels (see {})",
+            red(&edit),
+            shot.display()
+        );
+        std::thread::sleep(Duration::from_millis(500));
+        edit = screenshot(&display, &shot);
+    }
+    eprintln!(
+        "first frame with the picture after {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    edit = screenshot(&display, &shot);
     // The side panel is there: dark pixels on the left edge.
     let dark = (0..edit.height())
         .filter(|&y| edit.get_pixel(5, y)[0] < 40)
         .count();
     assert!(dark as u32 > edit.height() / 2, "{dark}");
 
-    // Tab shows the picture as it was: the sample's roof target differs
-    // from its source, so the screen changes.
-    x(
-        &display,
-        "xdotool",
-        &["mousemove", "--window", &id, "900", "600"],
-    );
-    x(&display, "xdotool", &["key", "--window", &id, "Tab"]);
+    // B shows the picture as it was: the sample's roof target differs
+    // from its source, so the screen changes. (Keys go to the window
+    // it is given: there is no window manager to give it focus.)
+    x(&display, "xdotool", &["windowfocus", "--sync", &id]);
+    x(&display, "xdotool", &["mousemove", "900", "600"]);
+    x(&display, "xdotool", &["key", "b"]);
     std::thread::sleep(Duration::from_secs(2));
     let before = screenshot(&display, &out_dir.join("window-before.png"));
     let changed = edit
