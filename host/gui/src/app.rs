@@ -126,6 +126,8 @@ pub struct RestyleApp {
     quit_after_save: bool,
     allow_quit: bool,
     add_mode: bool,
+    /// Whether the first frame with the picture was logged.
+    first_frame_logged: bool,
     /// The step and parameter a file chooser is open for.
     param_file: Option<(usize, String)>,
     new_step: String,
@@ -175,6 +177,7 @@ impl RestyleApp {
             quit_after_save: false,
             allow_quit: false,
             add_mode: false,
+            first_frame_logged: false,
             param_file: None,
             new_step: "warp".into(),
             canvas: Rect::NOTHING,
@@ -1295,6 +1298,19 @@ impl RestyleApp {
             }
         });
 
+        if !self.first_frame_logged
+            && let Some(t) = crate::STARTED.get()
+        {
+            self.first_frame_logged = true;
+            let line = format!(
+                "first frame with the picture {:.0} ms after start",
+                t.elapsed().as_secs_f64() * 1e3
+            );
+            if std::env::var_os("RESTYLE_GUI_DEBUG").is_some() {
+                eprintln!("{line}");
+            }
+            self.log.push((2, line));
+        }
         let pic = self.picture.as_ref().expect("checked");
         let full = Rect::from_min_size(view.to_screen(Point::default()), size * view.zoom);
         let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));

@@ -30,3 +30,7 @@ pub mod svg;
 pub mod view;
 pub mod widgets;
 pub mod work;
+
+/// When the process started (set first thing in `main`), for the
+/// time-to-first-frame the window logs.
+pub static STARTED: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
