@@ -126,6 +126,10 @@ pub struct RestyleApp {
     quit_after_save: bool,
     allow_quit: bool,
     add_mode: bool,
+    /// Where the context menu was opened, in image coordinates.
+    menu_at: Option<Point>,
+    /// A slider drag in a filter panel is under way (one undo step).
+    param_drag: bool,
     /// Whether the first frame with the picture was logged.
     first_frame_logged: bool,
     /// The step and parameter a file chooser is open for.
@@ -178,6 +182,8 @@ impl RestyleApp {
             allow_quit: false,
             add_mode: false,
             first_frame_logged: false,
+            param_drag: false,
+            menu_at: None,
             param_file: None,
             new_step: "warp".into(),
             canvas: Rect::NOTHING,
@@ -1014,19 +1020,33 @@ impl RestyleApp {
                 if open_chooser {
                     self.choose(FilePurpose::Parameter);
                 }
+                let held = ui.input(|i| i.pointer.any_down());
                 if changed {
-                    self.history.record(&before);
+                    // A slider dragged over many frames is one undo step.
+                    if !self.param_drag {
+                        self.history.record(&before);
+                    }
+                    self.param_drag = held;
                     self.generation += 1;
                     if filter == "warp" {
-                        // New warp settings: a new map session.
+                        // New warp settings: a new map session, once the
+                        // slider is let go (opening one is a factorisation).
                         self.live = None;
-                        self.refresh_live();
+                        if !held {
+                            self.refresh_live();
+                        }
                     }
                 }
             });
     }
 
     fn status_line(&mut self, ui: &mut egui::Ui) {
+        if !ui.input(|i| i.pointer.any_down()) {
+            self.param_drag = false;
+            if self.live.is_none() && self.picture.is_some() {
+                self.refresh_live();
+            }
+        }
         ui.horizontal(|ui| {
             if let Some(job) = &self.job {
                 let p = job.progress();
@@ -1071,7 +1091,15 @@ impl RestyleApp {
             {
                 self.view = Some(v.actual_size(self.canvas));
             }
-            ui.toggle_value(&mut self.show_log, "log");
+            let warnings = self.log.iter().filter(|(l, _)| *l == 1).count();
+            let log_label = if warnings == 0 {
+                "log".to_owned()
+            } else {
+                format!("log ({warnings} warnings)")
+            };
+            // A refused plugin or a skipped template is a warning at start:
+            // the count says so without a dialog in the way.
+            ui.toggle_value(&mut self.show_log, log_label);
             if self.is_dirty() {
                 ui.weak("unsaved changes");
             }
@@ -1255,10 +1283,14 @@ impl RestyleApp {
                     None => None,
                 };
         }
-        // Right click on a curve: the operations that need a place.
-        let hovered = pointer.map(|p| view.to_image(p));
+        // Right click on a curve: the operations that need a place — the
+        // place clicked, not where the pointer is once it is in the menu.
+        if response.secondary_clicked() {
+            self.menu_at = pointer.map(|p| view.to_image(p));
+        }
+        let menu_at = self.menu_at;
         response.context_menu(|ui| {
-            let Some(at) = hovered else { return };
+            let Some(at) = menu_at else { return };
             match edit::hit_test(&self.state.curves, self.layer, at, radius * 1.5) {
                 Some(Hit::Point { curve, point }) => {
                     if point % 3 == 0 && ui.button("Delete this point").clicked() {
