@@ -1,6 +1,7 @@
 //! `preview-bench`: the window's live preview against the full warp.
 //!
-//! For the bundled car scaled to 1500 px wide and to 24 MP, a scripted drag
+//! For the bundled car scaled onto a 1500×1000 and a 6000×4000 (24 MP)
+//! canvas (centred, white around it), a scripted drag
 //! lifts the roof line in `STEPS` steps; each step is what the window does
 //! while dragging: the edit (joints follow), the map service's re-solve
 //! (`PreviewMap::update`) and the preview mesh's vertex update. Reported:
@@ -31,19 +32,29 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn scaled(width: u32) -> (Image, Vec<Curve>) {
+fn scaled(width: u32, height: u32) -> (Image, Vec<Curve>) {
     let samples = root().join("docs/samples");
     let src = image::open(samples.join("skoda-hatchback-side.png"))
         .expect("sample image")
         .to_rgb8();
     let s = width as f64 / src.width() as f64;
     let h = (src.height() as f64 * s).round() as u32;
-    let img = image::imageops::resize(&src, width, h, image::imageops::FilterType::Triangle);
+    let car = image::imageops::resize(&src, width, h, image::imageops::FilterType::Triangle);
+    let mut img = image::RgbImage::from_pixel(width, height, image::Rgb([255, 255, 255]));
+    let top = height.saturating_sub(h) / 2;
+    image::imageops::overlay(&mut img, &car, 0, top as i64);
+    let dy = top as f64;
     let file =
         restyle_host::curves_file::read_curves(&samples.join("skoda-hatchback-side.curves.json"))
             .expect("sample curves");
     let scale = |c: &BezierChain| {
-        BezierChain::new(c.points().iter().map(|p| *p * s).collect()).expect("scaled")
+        BezierChain::new(
+            c.points()
+                .iter()
+                .map(|p| Point::new(p.x * s, p.y * s + dy))
+                .collect(),
+        )
+        .expect("scaled")
     };
     let curves = file
         .curves
@@ -54,7 +65,8 @@ fn scaled(width: u32) -> (Image, Vec<Curve>) {
             c
         })
         .collect();
-    let image = Image::new(width, h, ColorLayout::Rgb, Pixels::U8(img.into_raw())).expect("size");
+    let image =
+        Image::new(width, height, ColorLayout::Rgb, Pixels::U8(img.into_raw())).expect("size");
     (image, curves)
 }
 
@@ -74,8 +86,8 @@ fn percentile(v: &mut [f64], q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
-fn case(reg: &Registry, width: u32) {
-    let (image, curves) = scaled(width);
+fn case(reg: &Registry, width: u32, height: u32) {
+    let (image, curves) = scaled(width, height);
     let (w, h) = (image.width(), image.height());
     let params = single_step(reg, "warp", &[]).expect("warp is staged").steps[0]
         .params
@@ -169,8 +181,8 @@ fn main() {
         rayon_threads(),
         std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "unset".into())
     );
-    for width in [1500, 7800] {
-        case(&reg, width);
+    for (w, h) in [(1500, 1000), (6000, 4000)] {
+        case(&reg, w, h);
     }
 }
 
