@@ -73,6 +73,9 @@ enum Command {
         /// Write the document's curves here afterwards.
         #[arg(long, value_name = "FILE")]
         save_curves: Option<PathBuf>,
+        /// Fail a file when no curves come out (detect found nothing).
+        #[arg(long)]
+        require_curves: bool,
         /// Filter parameters as key=value.
         #[arg(value_name = "key=value")]
         params: Vec<String>,
@@ -95,6 +98,9 @@ enum Command {
         /// Write the document's curves here afterwards.
         #[arg(long, value_name = "FILE")]
         save_curves: Option<PathBuf>,
+        /// Fail a file when no curves come out (detect found nothing).
+        #[arg(long)]
+        require_curves: bool,
     },
     /// Run a pipeline over many images (files or folders) in parallel.
     Batch {
@@ -109,6 +115,10 @@ enum Command {
         /// Load curves from DIR/<input stem>.curves.json for each input.
         #[arg(long, value_name = "DIR")]
         curves_dir: Option<PathBuf>,
+        /// Count a file as failed when no curves come out (detect found nothing).
+        #[arg(long)]
+        require_curves: bool,
+
         /// Also write OUTDIR/<input stem>.curves.json for each result.
         #[arg(long)]
         save_curves: bool,
@@ -229,6 +239,7 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             save_curves,
             params,
             help,
+            require_curves,
         } => {
             let Some(filter) = filter else {
                 let mut cmd = Cli::command();
@@ -247,7 +258,8 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
                     "usage: restyle apply {filter} IN -o OUT [key=value ...] (see restyle apply {filter} --help)"
                 )));
             };
-            let plan = single_step(&reg, &filter, &params)?;
+            let mut plan = single_step(&reg, &filter, &params)?;
+            plan.require_curves |= require_curves;
             let files = JobFiles {
                 input,
                 output,
@@ -263,9 +275,11 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             output,
             curves,
             save_curves,
+            require_curves,
         } => {
             let reg = load_registry(v);
-            let plan = read_pipeline(&pipeline, &reg)?;
+            let mut plan = read_pipeline(&pipeline, &reg)?;
+            plan.require_curves |= require_curves;
             let files = JobFiles {
                 input,
                 output,
@@ -282,9 +296,11 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             curves_dir,
             save_curves,
             jobs,
+            require_curves,
         } => {
             let reg = load_registry(v);
-            let plan = read_pipeline(&pipeline, &reg)?;
+            let mut plan = read_pipeline(&pipeline, &reg)?;
+            plan.require_curves |= require_curves;
             let opts = BatchOptions {
                 out_dir: output,
                 curves_dir,
@@ -388,11 +404,18 @@ fn stop_on_ctrl_c() -> Arc<AtomicBool> {
     // Without a handler (another one installed, no signals here) Ctrl-C
     // keeps its default: the process ends, and atomic writes still leave
     // no partial output.
+    // With the `termination` feature the same handler takes SIGTERM and
+    // SIGHUP. It never panics: stderr may be closed (eprintln! would).
     let _ = ctrlc::set_handler(move || {
+        use std::io::Write;
         if flag.swap(true, Ordering::SeqCst) {
+            crate::files::remove_live_temps();
             std::process::exit(CANCELLED);
         }
-        eprintln!("restyle: stopping after the current stage (Ctrl-C again to quit now)");
+        let _ = writeln!(
+            std::io::stderr(),
+            "restyle: stopping after the current stage (Ctrl-C again to quit now)"
+        );
     });
     cancel
 }

@@ -65,6 +65,10 @@ pub enum Error {
     /// A request that cannot be honoured as given.
     #[error("{0}")]
     Usage(String),
+    /// The work ran but its result is refused (no curves under
+    /// `--require-curves`): the file failed.
+    #[error("{0}")]
+    Refused(String),
     /// The user asked to stop (Ctrl-C); nothing was written for this file.
     #[error("cancelled: nothing written")]
     Cancelled,

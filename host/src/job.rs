@@ -75,6 +75,22 @@ pub fn run_job(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let doc = plan.run(registry, doc, &label, make_services)?;
+    // Asked to stop after the last filter's last check: still nothing is
+    // written, and the run says it was cancelled.
+    if make_services(&label).is_cancelled() {
+        return Err(Error::Cancelled);
+    }
+    if plan.require_curves && doc.curves.is_empty() {
+        let why = doc
+            .meta
+            .get(FOUND_NOTHING)
+            .and_then(|v| v.as_str())
+            .unwrap_or("the chain returned no curves");
+        return Err(Error::Refused(format!(
+            "{}: no curves ({why}); nothing written (--require-curves)",
+            files.input.display()
+        )));
+    }
     ensure_parent(&files.output)?;
     let notes = write_image(&files.output, &doc.image)?;
     if !notes.is_empty() {

@@ -42,10 +42,14 @@ pub struct Plan {
     pub description: Option<String>,
     /// The steps in order.
     pub steps: Vec<Step>,
+    /// A file whose result has no curves fails (`require_curves = true`
+    /// in the file, or `--require-curves`): a batch then counts "found
+    /// nothing" as failed and writes nothing for it.
+    pub require_curves: bool,
 }
 
 /// Keys allowed at the top of a pipeline file besides `step`.
-const TOP_LEVEL: &[&str] = &["step", "name", "description"];
+const TOP_LEVEL: &[&str] = &["step", "name", "description", "require_curves"];
 
 /// The key of a step that turns it off; no filter may take a parameter so
 /// named.
@@ -70,6 +74,7 @@ pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result
     Ok(Plan {
         name: None,
         description: None,
+        require_curves: false,
         steps: vec![Step {
             filter: filter.to_owned(),
             params,
@@ -117,7 +122,7 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
     for key in table.keys() {
         if !TOP_LEVEL.contains(&key.as_str()) {
             return Err(format!(
-                "unknown top-level key \"{key}\": expected [[step]] tables (and optional name, description)"
+                "unknown top-level key \"{key}\": expected [[step]] tables (and optional name, description, require_curves)"
             ));
         }
     }
@@ -139,6 +144,11 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
             .and_then(|v| v.as_str())
             .map(str::to_owned),
         steps: Vec::new(),
+        require_curves: match table.get("require_curves") {
+            None => false,
+            Some(toml::Value::Boolean(b)) => *b,
+            Some(_) => return Err("\"require_curves\" must be true or false".to_owned()),
+        },
     };
     for (i, step) in steps.iter().enumerate() {
         let n = i + 1;
@@ -195,6 +205,9 @@ impl Plan {
         }
         if let Some(d) = &self.description {
             top.insert("description".into(), d.clone().into());
+        }
+        if self.require_curves {
+            top.insert("require_curves".into(), true.into());
         }
         let steps: Vec<toml::Value> = self
             .steps

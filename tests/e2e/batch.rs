@@ -129,6 +129,43 @@ fn files_where_detect_found_nothing_are_counted_apart_and_stem_clashes_refused()
             .is_some_and(|w| !w.is_empty()),
         "{plain}"
     );
+    // With --require-curves the picture with no car is a failed file:
+    // nothing written for it, the car still done, exit 1.
+    let strict = s.file("strict");
+    let r = run(s
+        .restyle(&[])
+        .arg("batch")
+        .arg(&pipe)
+        .arg(&inputs)
+        .arg("-o")
+        .arg(&strict)
+        .arg("--save-curves")
+        .arg("--require-curves"));
+    r.expect_code(1);
+    assert!(r.stderr.contains("1 done, 1 failed"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("plain.png") && r.stderr.contains("--require-curves"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(listing(&strict), ["car.curves.json", "car.png"]);
+    // The same as a pipeline key.
+    let strict_pipe = s.file("strict.toml");
+    std::fs::write(
+        &strict_pipe,
+        "require_curves = true\n[[step]]\nfilter = \"detect\"\n",
+    )
+    .unwrap();
+    let r = run(s
+        .restyle(&[])
+        .arg("run")
+        .arg(&strict_pipe)
+        .arg(inputs.join("plain.png"))
+        .arg("-o")
+        .arg(s.file("plain-out.png")));
+    r.expect_code(1);
+    assert!(!s.file("plain-out.png").exists());
+
     // car.png and car.jpg would save one curves file: refused before any work.
     write_rgb8(&inputs.join("car.jpg"), [10, 20, 30]);
     let out2 = s.file("out2");

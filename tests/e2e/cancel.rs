@@ -10,6 +10,11 @@ use restyle_tests::*;
 /// Start `cmd` (a `-v` run of `test.wait`), wait until the filter says
 /// it is waiting, send SIGINT, and collect the exit code and all of stderr.
 fn interrupt_when_waiting(cmd: &mut Command) -> (i32, String) {
+    signal_when_waiting(cmd, "INT")
+}
+
+/// [`interrupt_when_waiting`] with another signal.
+fn signal_when_waiting(cmd: &mut Command, signal: &str) -> (i32, String) {
     let mut child = cmd.stderr(Stdio::piped()).spawn().unwrap();
     let mut err = BufReader::new(child.stderr.take().unwrap());
     let mut seen = String::new();
@@ -23,7 +28,7 @@ fn interrupt_when_waiting(cmd: &mut Command) -> (i32, String) {
     }
     assert!(seen.contains("waiting"), "the filter never started: {seen}");
     let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(kill.success());
@@ -52,6 +57,31 @@ fn ctrl_c_stops_a_filter_and_writes_nothing() {
     );
     assert!(stderr.contains("cancelled: nothing written"), "{stderr}");
     assert_eq!(listing(s.dir()), ["in.png"], "no output, no temp file");
+}
+
+#[test]
+fn sigterm_and_sighup_stop_a_run_like_ctrl_c() {
+    for signal in ["TERM", "HUP"] {
+        let s = Scratch::new();
+        let (input, out) = (s.file("in.png"), s.file("out.png"));
+        write_rgb8(&input, [10, 20, 30]);
+        let (code, stderr) = signal_when_waiting(
+            s.restyle(&[&fixture_plugins()])
+                .args(["-v", "apply", "test.wait"])
+                .arg(&input)
+                .arg("-o")
+                .arg(&out)
+                .arg("seconds=300"),
+            signal,
+        );
+        assert_eq!(code, 130, "SIG{signal}: {stderr}");
+        assert!(stderr.contains("cancelled: nothing written"), "{stderr}");
+        assert_eq!(
+            listing(s.dir()),
+            ["in.png"],
+            "SIG{signal}: no output, no temp file"
+        );
+    }
 }
 
 #[test]
