@@ -157,6 +157,24 @@ fn load_one(path: &Path) -> std::result::Result<LoadedPlugin, Rejected> {
     })
 }
 
+/// Why a plugin folder or library is not to be trusted, as ssh judges
+/// key files: anyone may write to it (world-writable). A folder with the
+/// sticky bit (like /tmp) counts too: others may add files to it.
+fn writable_by_others(path: &Path) -> Option<String> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path).ok()?.permissions().mode();
+        (mode & 0o002 != 0)
+            .then(|| format!("it is writable by everyone (mode {:o})", mode & 0o7777))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
 impl Registry {
     /// Load every plugin on the standard search path.
     pub fn discover() -> Self {
@@ -174,12 +192,29 @@ impl Registry {
         };
         let mut seen_files = Vec::new();
         for dir in &dirs {
+            if let Some(why) = writable_by_others(dir) {
+                if dir.is_dir() {
+                    reg.warnings.push(format!(
+                        "skipped the plugin folder {}: {why}, so anyone could plant a library there (chmod o-w)",
+                        dir.display()
+                    ));
+                }
+                continue;
+            }
             for path in files_with_suffix(dir, suffix) {
                 let canon = path.canonicalize().unwrap_or_else(|_| path.clone());
                 if seen_files.contains(&canon) {
                     continue;
                 }
                 seen_files.push(canon);
+                if let Some(why) = writable_by_others(&path) {
+                    reg.rejected.push(Rejected {
+                        path: path.clone(),
+                        reason: format!("{why}, so anyone could replace it (chmod o-w)"),
+                        is_plugin: false,
+                    });
+                    continue;
+                }
                 match load_one(&path) {
                     Ok(p) => reg.add(p),
                     Err(r) => reg.rejected.push(r),

@@ -128,3 +128,41 @@ fn plugin_guide_shows_the_example_that_is_built() {
         "docs/plugin-guide.md's example differs from docs/plugin-example/src/lib.rs"
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn plugins_anyone_could_have_written_are_skipped_with_the_reason() {
+    use std::os::unix::fs::PermissionsExt;
+    let mode = |p: &std::path::Path, m: u32| {
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(m)).unwrap()
+    };
+    let s = Scratch::new();
+    // A world-writable library in a safe folder: skipped, named.
+    let dir = tempfile::tempdir().unwrap();
+    let lib = dir.path().join("libinvert.so");
+    std::fs::copy(fixture_lib("restyle-invert"), &lib).unwrap();
+    mode(&lib, 0o666);
+    let r = run(s.restyle(&[dir.path()]).arg("plugins"));
+    r.expect_code(0);
+    assert!(
+        r.stderr.contains("libinvert.so") && r.stderr.contains("writable by everyone"),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stdout.contains("invert"), "{}", r.stdout);
+    // The same library, safe, in a world-writable folder: the folder is
+    // skipped.
+    mode(&lib, 0o644);
+    mode(dir.path(), 0o777);
+    let r = run(s.restyle(&[dir.path()]).arg("plugins"));
+    assert!(
+        r.stderr.contains("skipped the plugin folder") && r.stderr.contains("writable by everyone"),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stdout.contains("invert"), "{}", r.stdout);
+    // Made safe, it loads.
+    mode(dir.path(), 0o755);
+    let r = run(s.restyle(&[dir.path()]).arg("plugins"));
+    assert!(r.stdout.contains("invert"), "{}", r.stdout);
+}
