@@ -8,10 +8,14 @@ use restyle_sdk::CurvesFile;
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
 
+/// Largest curves file read (the curve limits, 50 000 segments, fit in a
+/// tenth of it).
+pub const MAX_CURVES_FILE: u64 = 64 << 20;
+
 /// Read and validate a curves file. Syntax errors carry line and column;
 /// shape errors name the curve.
 pub fn read_curves(path: &Path) -> Result<CurvesFile> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::files::read_text_capped(path, MAX_CURVES_FILE, "curves file")?;
     CurvesFile::from_json(&text).map_err(|message| Error::Curves {
         path: path.to_owned(),
         message,
@@ -29,6 +33,13 @@ pub fn write_curves(path: &Path, file: &CurvesFile) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn an_endless_file_is_refused_at_the_cap() {
+        let e = read_curves(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("/dev/zero") && e.contains("64 MiB"), "{e}");
+    }
 
     #[test]
     fn truncated_file_names_file_and_position() {

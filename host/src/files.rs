@@ -148,6 +148,37 @@ fn resolved(path: &Path) -> PathBuf {
     }
 }
 
+/// Read a text file of at most `cap` bytes: a bigger one (or an endless
+/// one, `/dev/zero`) is refused after reading `cap + 1` bytes, naming the
+/// file and the limit, instead of filling memory.
+pub fn read_text_capped(path: &Path, cap: u64, what: &str) -> Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    f.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    // A bad file, not a bad command: exit status 1, like other I/O.
+    let bad = |m: String| {
+        Error::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidData, m),
+        )
+    };
+    if bytes.len() as u64 > cap {
+        return Err(bad(format!(
+            "larger than the {} MiB a {what} may be",
+            cap >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        bad(format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
 /// Whether two paths name the same file (also through symlinks).
 pub fn same_file(a: &Path, b: &Path) -> bool {
     resolved(a) == resolved(b)

@@ -3,7 +3,9 @@
 //! 16-bit samples and alpha are kept end to end where the format can hold
 //! them; where it cannot (JPEG, WebP), the caller is told what was lost.
 //! Decoding is bounded so a decompression bomb or absurd dimensions are
-//! refused before memory is spent.
+//! refused before memory is spent. The EXIF orientation is applied on
+//! read, so the pixels (and any curves drawn on them) are what a viewer
+//! shows; a JPEG cut short is an error, not a picture with a grey bottom.
 
 use std::io::{BufReader, Write};
 use std::path::Path;
@@ -54,8 +56,44 @@ pub fn read_image(path: &Path) -> Result<Image> {
         ));
     }
     reader.limits(limits());
-    let dynamic = reader.decode().map_err(|e| decode_err(e.to_string()))?;
+    let format = reader.format();
+    let mut decoder = reader
+        .into_decoder()
+        .map_err(|e| decode_err(e.to_string()))?;
+    use image::ImageDecoder;
+    // A damaged EXIF block must not cost the picture: upright is assumed.
+    let orientation = decoder
+        .orientation()
+        .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let mut dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_err(e.to_string()))?;
+    if format == Some(ImageFormat::Jpeg) && !jpeg_has_end(path) {
+        return Err(decode_err(
+            "truncated JPEG: the file ends before its end-of-image marker (the rest of the \
+             picture would be grey)"
+                .into(),
+        ));
+    }
+    dynamic.apply_orientation(orientation);
     Ok(from_dynamic(dynamic))
+}
+
+/// Whether a JPEG file holds its end-of-image marker (FF D9) near its end.
+/// Entropy-coded data never holds FF D9 (an FF there is followed by 00 or
+/// a restart marker), so a file cut in its scan data has none in its tail.
+fn jpeg_has_end(path: &Path) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    // Cameras and editors may append data after the image: look back far.
+    const TAIL: u64 = 1 << 20;
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return true;
+    };
+    let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+    let start = len.saturating_sub(TAIL);
+    let mut tail = Vec::new();
+    if f.seek(SeekFrom::Start(start)).is_err() || f.read_to_end(&mut tail).is_err() {
+        return true;
+    }
+    tail.windows(2).any(|w| w == [0xFF, 0xD9])
 }
 
 fn from_dynamic(d: DynamicImage) -> Image {
@@ -171,6 +209,52 @@ pub fn write_image(path: &Path, img: &Image) -> Result<Vec<String>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn jpeg_bytes(w: u32, h: u32) -> Vec<u8> {
+        let img = image::RgbImage::from_fn(w, h, |x, y| {
+            image::Rgb([(x * 40) as u8, (y * 60) as u8, 90])
+        });
+        let mut out = std::io::Cursor::new(Vec::new());
+        DynamicImage::ImageRgb8(img)
+            .write_to(&mut out, ImageFormat::Jpeg)
+            .unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn a_truncated_jpeg_is_an_error_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let whole = jpeg_bytes(64, 48);
+        let p = dir.path().join("ok.jpg");
+        std::fs::write(&p, &whole).unwrap();
+        assert!(read_image(&p).is_ok());
+        let cut = dir.path().join("cut.jpg");
+        std::fs::write(&cut, &whole[..whole.len() * 2 / 3]).unwrap();
+        let e = read_image(&cut).unwrap_err().to_string();
+        assert!(e.contains("cut.jpg") && e.contains("truncated"), "{e}");
+    }
+
+    #[test]
+    fn exif_orientation_is_applied_on_read() {
+        // A 4×2 JPEG whose EXIF says "rotate 90° clockwise" (orientation 6).
+        let plain = jpeg_bytes(4, 2);
+        let mut app1 = vec![0xFF, 0xE1, 0x00, 0x22];
+        app1.extend_from_slice(b"Exif\0\0");
+        app1.extend_from_slice(&[0x49, 0x49, 0x2A, 0x00, 0x08, 0x00, 0x00, 0x00]);
+        app1.extend_from_slice(&[0x01, 0x00]);
+        app1.extend_from_slice(&[
+            0x12, 0x01, 0x03, 0x00, 0x01, 0x00, 0x00, 0x00, 0x06, 0x00, 0x00, 0x00,
+        ]);
+        app1.extend_from_slice(&[0x00, 0x00, 0x00, 0x00]);
+        let mut rotated = plain[..2].to_vec();
+        rotated.extend_from_slice(&app1);
+        rotated.extend_from_slice(&plain[2..]);
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("portrait.jpg");
+        std::fs::write(&p, &rotated).unwrap();
+        let img = read_image(&p).unwrap();
+        assert_eq!((img.width(), img.height()), (2, 4), "read upright");
+    }
 
     fn ramp16(layout: ColorLayout) -> Image {
         let n = 5 * 3 * layout.channels();

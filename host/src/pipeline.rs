@@ -105,9 +105,12 @@ fn json_to_toml(v: &Value) -> Option<toml::Value> {
     })
 }
 
+/// Largest pipeline file read.
+pub const MAX_PIPELINE_FILE: u64 = 1 << 20;
+
 /// Read a pipeline file and check every step against the loaded filters.
 pub fn read_pipeline(path: &Path, registry: &Registry) -> Result<Plan> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::files::read_text_capped(path, MAX_PIPELINE_FILE, "pipeline file")?;
     parse_pipeline(&text, registry).map_err(|message| Error::Pipeline {
         path: path.to_owned(),
         message,
