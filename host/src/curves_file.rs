@@ -6,7 +6,7 @@ use std::path::Path;
 use restyle_sdk::CurvesFile;
 
 use crate::error::{Error, Result};
-use crate::files::write_atomic;
+use crate::files::{Pending, prepare_atomic};
 
 /// Largest curves file read (the curve limits, 50 000 segments, fit in a
 /// tenth of it).
@@ -24,8 +24,14 @@ pub fn read_curves(path: &Path) -> Result<CurvesFile> {
 
 /// Write a curves file atomically.
 pub fn write_curves(path: &Path, file: &CurvesFile) -> Result<()> {
+    prepare_curves(path, file)?.commit()
+}
+
+/// [`write_curves`] up to its temp file (commit it with the job's other
+/// outputs).
+pub fn prepare_curves(path: &Path, file: &CurvesFile) -> Result<Pending> {
     let text = file.to_json();
-    write_atomic(path, |w: &mut dyn Write| {
+    prepare_atomic(path, |w: &mut dyn Write| {
         w.write_all(text.as_bytes()).map_err(|e| Error::io(path, e))
     })
 }

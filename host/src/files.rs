@@ -13,11 +13,47 @@ use std::time::{Duration, SystemTime};
 
 use crate::error::{Error, Result};
 
-/// Write `bytes` to `path` atomically: a temp file in the same folder (a
-/// random name, created exclusively), then a rename, so a crash or error
-/// never leaves a half-written output behind. The output gets the
-/// permissions any new file gets under the user's umask.
+/// Write to `path` atomically: a temp file in the same folder (a random
+/// name, created exclusively), then a rename, so a crash or error never
+/// leaves a half-written output behind. The output gets the permissions any
+/// new file gets under the user's umask.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    prepare_atomic(path, write)?.commit()
+}
+
+/// An output written in full to its temp file, not yet renamed into place:
+/// a job prepares all its outputs, then commits them together, so a failing
+/// second output leaves no first one behind. Dropped uncommitted, the temp
+/// file is removed.
+pub struct Pending {
+    tmp: tempfile::NamedTempFile,
+    path: PathBuf,
+    _live: LiveTemp,
+}
+
+impl Pending {
+    /// Rename it into place.
+    pub fn commit(self) -> Result<()> {
+        let Pending { tmp, path, _live } = self;
+        tmp.persist(&path).map_err(|e| Error::io(&path, e.error))?;
+        Ok(())
+    }
+}
+
+/// Commit outputs that were all prepared (none is renamed unless every one
+/// was written in full).
+pub fn commit_all(outputs: Vec<Pending>) -> Result<()> {
+    for p in outputs {
+        p.commit()?;
+    }
+    Ok(())
+}
+
+/// Write the temp file of an output ([`Pending`]); nothing is in place yet.
+pub fn prepare_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> Result<()>,
+) -> Result<Pending> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -40,10 +76,11 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()
         write(&mut buf)?;
         buf.flush().map_err(|e| Error::io(path, e))?;
     }
-    // The temp file is removed on drop if anything above failed.
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    drop(live);
-    Ok(())
+    Ok(Pending {
+        tmp,
+        path: path.to_owned(),
+        _live: live,
+    })
 }
 
 /// How temp file names start.

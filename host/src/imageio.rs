@@ -14,7 +14,7 @@ use image::{DynamicImage, ImageFormat, ImageReader, Limits};
 use restyle_sdk::{ColorLayout, Image, Pixels};
 
 use crate::error::{Error, Result};
-use crate::files::write_atomic;
+use crate::files::{Pending, prepare_atomic};
 
 /// Largest width or height accepted.
 pub const MAX_DIMENSION: u32 = 65_535;
@@ -165,6 +165,14 @@ pub fn output_format(path: &Path) -> Result<ImageFormat> {
 /// Write an image atomically, in the format its extension names. Returns
 /// notes on what the format could not hold (alpha, 16 bits), for the user.
 pub fn write_image(path: &Path, img: &Image) -> Result<Vec<String>> {
+    let (pending, notes) = prepare_image(path, img)?;
+    pending.commit()?;
+    Ok(notes)
+}
+
+/// [`write_image`] up to its temp file: commit it (with the job's other
+/// outputs) to put it in place.
+pub fn prepare_image(path: &Path, img: &Image) -> Result<(Pending, Vec<String>)> {
     let format = output_format(path)?;
     let mut notes = Vec::new();
     let mut d = to_dynamic(img);
@@ -194,7 +202,7 @@ pub fn write_image(path: &Path, img: &Image) -> Result<Vec<String>> {
         }
         _ => {}
     }
-    write_atomic(path, |w: &mut dyn Write| {
+    let pending = prepare_atomic(path, |w: &mut dyn Write| {
         let mut cursor = std::io::Cursor::new(Vec::new());
         d.write_to(&mut cursor, format).map_err(|e| Error::Encode {
             path: path.to_owned(),
@@ -203,7 +211,7 @@ pub fn write_image(path: &Path, img: &Image) -> Result<Vec<String>> {
         w.write_all(cursor.get_ref())
             .map_err(|e| Error::io(path, e))
     })?;
-    Ok(notes)
+    Ok((pending, notes))
 }
 
 #[cfg(test)]

@@ -7,10 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 use restyle_sdk::Document;
 
-use crate::curves_file::{read_curves, write_curves};
+use crate::curves_file::{prepare_curves, read_curves};
 use crate::error::{Error, Result};
-use crate::files::{ensure_parent, refuse_overwriting_inputs, same_file};
-use crate::imageio::{is_image_path, output_format, read_image, write_image};
+use crate::files::{commit_all, ensure_parent, refuse_overwriting_inputs, same_file};
+use crate::imageio::{is_image_path, output_format, prepare_image, read_image};
 use crate::pipeline::Plan;
 use crate::registry::Registry;
 use crate::services::{Services, level};
@@ -29,12 +29,16 @@ pub struct JobFiles {
 }
 
 impl JobFiles {
-    /// Refuse any output that would overwrite an input, or each other.
-    pub fn check(&self) -> Result<()> {
+    /// Refuse any output that would overwrite an input (the image, the
+    /// curves, or a file the plan reads: its pipeline file, a template named
+    /// in a parameter), or each other.
+    pub fn check(&self, plan: &Plan) -> Result<()> {
+        let read = plan.files_read();
         let mut inputs: Vec<&Path> = vec![&self.input];
         if let Some(c) = &self.curves {
             inputs.push(c);
         }
+        inputs.extend(read.iter().map(PathBuf::as_path));
         refuse_overwriting_inputs(&self.output, &inputs)?;
         if let Some(s) = &self.save_curves {
             refuse_overwriting_inputs(s, &inputs)?;
@@ -57,7 +61,7 @@ pub fn run_job(
     files: &JobFiles,
     make_services: &dyn Fn(&str) -> Services,
 ) -> Result<Document> {
-    files.check()?;
+    files.check(plan)?;
     let image = read_image(&files.input)?;
     let mut doc = Document::new(image);
     if let Some(c) = &files.curves {
@@ -91,17 +95,21 @@ pub fn run_job(
             files.input.display()
         )));
     }
+    // Every output is written in full to its temp file before any is put
+    // in place: a failing curves file leaves no image behind.
     ensure_parent(&files.output)?;
-    let notes = write_image(&files.output, &doc.image)?;
+    let (image, notes) = prepare_image(&files.output, &doc.image)?;
+    let mut outputs = vec![image];
+    if let Some(s) = &files.save_curves {
+        ensure_parent(s)?;
+        outputs.push(prepare_curves(s, &doc.curves_file())?);
+    }
+    commit_all(outputs)?;
     if !notes.is_empty() {
         let services = make_services(&label);
         for n in notes {
             services.print(level::WARNING, &format!("{}: {n}", files.output.display()));
         }
-    }
-    if let Some(s) = &files.save_curves {
-        ensure_parent(s)?;
-        write_curves(s, &doc.curves_file())?;
     }
     Ok(doc)
 }

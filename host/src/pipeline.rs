@@ -42,6 +42,8 @@ pub struct Plan {
     pub description: Option<String>,
     /// The steps in order.
     pub steps: Vec<Step>,
+    /// The pipeline file this plan was read from, if any.
+    pub source: Option<std::path::PathBuf>,
     /// A file whose result has no curves fails (`require_curves = true`
     /// in the file, or `--require-curves`): a batch then counts "found
     /// nothing" as failed and writes nothing for it.
@@ -74,6 +76,7 @@ pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result
     Ok(Plan {
         name: None,
         description: None,
+        source: None,
         require_curves: false,
         steps: vec![Step {
             filter: filter.to_owned(),
@@ -111,10 +114,12 @@ pub const MAX_PIPELINE_FILE: u64 = 1 << 20;
 /// Read a pipeline file and check every step against the loaded filters.
 pub fn read_pipeline(path: &Path, registry: &Registry) -> Result<Plan> {
     let text = crate::files::read_text_capped(path, MAX_PIPELINE_FILE, "pipeline file")?;
-    parse_pipeline(&text, registry).map_err(|message| Error::Pipeline {
+    let mut plan = parse_pipeline(&text, registry).map_err(|message| Error::Pipeline {
         path: path.to_owned(),
         message,
-    })
+    })?;
+    plan.source = Some(path.to_owned());
+    Ok(plan)
 }
 
 /// Check pipeline text; errors name the step number (from 1) and the key.
@@ -147,6 +152,7 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
             .and_then(|v| v.as_str())
             .map(str::to_owned),
         steps: Vec::new(),
+        source: None,
         require_curves: match table.get("require_curves") {
             None => false,
             Some(toml::Value::Boolean(b)) => *b,
@@ -198,6 +204,27 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
 }
 
 impl Plan {
+    /// Every file this plan reads besides the image and curves: the
+    /// pipeline file, and each parameter value (or comma-separated part of
+    /// one, as `detect`'s template list) that names an existing file. No
+    /// output may be written over any of them.
+    pub fn files_read(&self) -> Vec<std::path::PathBuf> {
+        let mut out: Vec<std::path::PathBuf> = self.source.iter().cloned().collect();
+        for step in &self.steps {
+            for v in step.params.0.values() {
+                if let Some(s) = v.as_str() {
+                    out.extend(
+                        s.split(',')
+                            .map(|p| Path::new(p.trim()))
+                            .filter(|p| !p.as_os_str().is_empty() && p.is_file())
+                            .map(Path::to_owned),
+                    );
+                }
+            }
+        }
+        out
+    }
+
     /// The plan as a pipeline file: every parameter written (so the file
     /// does not change meaning when a filter's defaults do), disabled
     /// steps with `enabled = false`.

@@ -181,3 +181,79 @@ fn one_exit_code_scheme_for_every_command() {
         0
     );
 }
+
+#[test]
+fn no_output_may_overwrite_the_pipeline_or_a_file_a_parameter_names() {
+    let s = Scratch::new();
+    let input = s.file("in.png");
+    write_rgb8(&input, [10, 20, 30]);
+    let pipe = s.file("p.toml");
+    let text = "[[step]]\nfilter = \"overlay\"\n";
+    std::fs::write(&pipe, text).unwrap();
+    let r = run(s
+        .restyle(&[])
+        .arg("run")
+        .arg(&pipe)
+        .arg(&input)
+        .arg("-o")
+        .arg(s.file("out.png"))
+        .arg("--save-curves")
+        .arg(&pipe));
+    r.expect_code(2);
+    assert!(
+        r.stderr.contains("p.toml") && r.stderr.contains("over an input"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(
+        std::fs::read_to_string(&pipe).unwrap(),
+        text,
+        "the pipeline is intact"
+    );
+    assert!(!s.file("out.png").exists());
+    // A template given by path to detect is an input too.
+    let template = s.file("mine.json");
+    std::fs::copy(repo_root().join("templates/car-side.json"), &template).unwrap();
+    let before = std::fs::read(&template).unwrap();
+    let r = run(s
+        .restyle(&[])
+        .args(["apply", "detect"])
+        .arg(&input)
+        .arg("-o")
+        .arg(s.file("out.png"))
+        .arg("--save-curves")
+        .arg(&template)
+        .arg(format!("template={}", template.display())));
+    r.expect_code(2);
+    assert_eq!(
+        std::fs::read(&template).unwrap(),
+        before,
+        "the template is intact"
+    );
+}
+
+#[test]
+fn a_failing_second_output_leaves_no_first_one() {
+    let s = Scratch::new();
+    let input = s.file("in.png");
+    write_rgb8(&input, [10, 20, 30]);
+    // The curves output's folder cannot be made: a file is in the way.
+    let blocker = s.file("blocker");
+    std::fs::write(&blocker, "x").unwrap();
+    let out = s.file("out.png");
+    let r = run(s
+        .restyle(&[])
+        .args(["apply", "overlay"])
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--save-curves")
+        .arg(blocker.join("c.json")));
+    r.expect_code(1);
+    assert!(!out.exists(), "the image was not put in place alone");
+    assert_eq!(
+        listing(s.dir()),
+        ["blocker", "in.png"],
+        "no temp files either"
+    );
+}
