@@ -230,6 +230,26 @@ mod tests {
     }
 
     #[test]
+    fn broken_images_never_panic() {
+        let png = {
+            let img = image::RgbaImage::from_fn(32, 24, |x, y| {
+                image::Rgba([x as u8 * 8, y as u8 * 9, 7, 200])
+            });
+            let mut out = std::io::Cursor::new(Vec::new());
+            DynamicImage::ImageRgba8(img)
+                .write_to(&mut out, ImageFormat::Png)
+                .unwrap();
+            out.into_inner()
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("case");
+        restyle_sdk::mutate::fuzz_bytes("images", &[png, jpeg_bytes(32, 24)], |b| {
+            std::fs::write(&path, b).unwrap();
+            let _ = read_image(&path);
+        });
+    }
+
+    #[test]
     fn a_truncated_jpeg_is_an_error_naming_the_file() {
         let dir = tempfile::tempdir().unwrap();
         let whole = jpeg_bytes(64, 48);

@@ -303,3 +303,27 @@ impl Plan {
         Ok(doc)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn broken_pipeline_files_never_panic() {
+        // No plugins: every step's filter is unknown, so what is fuzzed is
+        // the TOML layer and the checks before the filters' own.
+        let reg = Registry::load_from(Vec::new());
+        let seeds = vec![
+            include_str!("../../docs/samples/sportier.toml").to_owned(),
+            "name = \"x\"\nrequire_curves = true\n[[step]]\nfilter = \"warp\"\nenabled = false\nmesh_step = 4.0\n".to_owned(),
+        ];
+        assert!(
+            parse_pipeline(&seeds[0], &reg)
+                .unwrap_err()
+                .contains("step 1")
+        );
+        restyle_sdk::mutate::fuzz("pipeline", &seeds, |t| {
+            let _ = parse_pipeline(t, &reg);
+        });
+    }
+}

@@ -54,6 +54,9 @@ pub mod paths;
 pub mod plugin;
 pub mod template;
 
+#[doc(hidden)]
+pub mod mutate;
+
 pub use curves::{Curve, CurvesFile};
 pub use descriptor::{FilterDescriptor, GivenValue, ParamKind, ParamSpec, Params};
 pub use document::{AuxInput, Document};

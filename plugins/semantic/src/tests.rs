@@ -596,3 +596,16 @@ fn an_overhang_is_never_squeezed_past_half_its_length_beyond_the_arch() {
         "lost {lost:.1} px of a {band:.1}-px band"
     );
 }
+
+#[test]
+fn broken_rules_files_never_panic() {
+    let templates: Vec<restyle_sdk::Template> = rules::BUILTIN_TEMPLATES
+        .iter()
+        .map(|j| restyle_sdk::Template::from_json(j, "t").unwrap())
+        .collect();
+    let seeds = vec![rules::BUILTIN_CAR_RULES.to_owned()];
+    assert!(RulesFile::from_json(&seeds[0], "seed", &templates).is_ok());
+    restyle_sdk::mutate::fuzz("rules", &seeds, |t| {
+        let _ = RulesFile::from_json(t, "fuzz", &templates);
+    });
+}
