@@ -13,7 +13,7 @@ pub struct Rng(pub u64);
 
 impl Rng {
     /// The next 64 random bits.
-    pub fn next(&mut self) -> u64 {
+    pub fn bits(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
@@ -21,7 +21,7 @@ impl Rng {
     }
     /// A number in `0..n`.
     pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        (self.bits() % n.max(1) as u64) as usize
     }
 }
 
@@ -52,7 +52,7 @@ pub fn mutate(rng: &mut Rng, seed: &[u8]) -> Vec<u8> {
         let at = rng.below(v.len());
         match rng.below(6) {
             0 => v.truncate(at),
-            1 => v[at] = rng.next() as u8,
+            1 => v[at] = rng.bits() as u8,
             2 => v.insert(at, b"{}[],:\"0123456789.e-"[rng.below(20)]),
             3 => {
                 // Replace the number starting near `at` with an extreme.
