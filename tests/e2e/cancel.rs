@@ -38,30 +38,8 @@ fn signal_when_waiting(cmd: &mut Command, signal: &str) -> (i32, String) {
 }
 
 #[test]
-fn ctrl_c_stops_a_filter_and_writes_nothing() {
-    let s = Scratch::new();
-    let (input, out) = (s.file("in.png"), s.file("out.png"));
-    write_rgb8(&input, [10, 20, 30]);
-    let (code, stderr) = interrupt_when_waiting(
-        s.restyle(&[&fixture_plugins()])
-            .args(["-v", "apply", "test.wait"])
-            .arg(&input)
-            .arg("-o")
-            .arg(&out)
-            .arg("seconds=300"),
-    );
-    assert_eq!(code, 130, "{stderr}");
-    assert!(
-        stderr.contains("stopping after the current stage"),
-        "{stderr}"
-    );
-    assert!(stderr.contains("cancelled: nothing written"), "{stderr}");
-    assert_eq!(listing(s.dir()), ["in.png"], "no output, no temp file");
-}
-
-#[test]
-fn sigterm_and_sighup_stop_a_run_like_ctrl_c() {
-    for signal in ["TERM", "HUP"] {
+fn ctrl_c_sigterm_and_sighup_stop_a_filter_and_write_nothing() {
+    for signal in ["INT", "TERM", "HUP"] {
         let s = Scratch::new();
         let (input, out) = (s.file("in.png"), s.file("out.png"));
         write_rgb8(&input, [10, 20, 30]);
@@ -75,6 +53,10 @@ fn sigterm_and_sighup_stop_a_run_like_ctrl_c() {
             signal,
         );
         assert_eq!(code, 130, "SIG{signal}: {stderr}");
+        assert!(
+            stderr.contains("stopping after the current stage"),
+            "SIG{signal}: {stderr}"
+        );
         assert!(stderr.contains("cancelled: nothing written"), "{stderr}");
         assert_eq!(
             listing(s.dir()),
