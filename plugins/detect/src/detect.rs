@@ -122,6 +122,9 @@ pub struct Detection {
     pub template: String,
     /// Every template tried with its confidence, best first.
     pub ranking: Vec<(String, f64)>,
+    /// How far the chosen template's confidence is ahead of the next
+    /// one's (None with one template).
+    pub margin: Option<f64>,
     /// The host asked to stop: the rest is incomplete.
     pub cancelled: bool,
 }
@@ -427,6 +430,7 @@ fn detect_pass(
             .iter()
             .map(|&(k, c)| (templates[k].id.clone(), c))
             .collect();
+        d.margin = ranking.get(1).map(|&(_, c)| ranking[0].1 - c);
         d
     };
     out.timings = clock.timings;

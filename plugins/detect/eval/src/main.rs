@@ -14,6 +14,8 @@
 //! move.
 
 mod perturb;
+mod report;
+mod synth;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -136,37 +138,47 @@ fn fmt(v: Option<f64>) -> String {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let Some(dir) = args.first().filter(|a| !a.starts_with("--")) else {
-        eprintln!(
-            "usage: detect-eval DIR [--debug OUT] [--template ID] [--verbose] [--perturb] [--only TEXT]"
-        );
+    if args.first().map(String::as_str) == Some("synth") {
+        synth_command(&args[1..]);
+        return;
+    }
+    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--only TEXT]\n       detect-eval synth DIR [--count N] [--seed S]";
+    let valued = ["--debug", "--template", "--only"];
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    let mut k = 0;
+    while k < args.len() {
+        let a = &args[k];
+        if valued.contains(&a.as_str()) {
+            k += 2;
+            continue;
+        }
+        if a.starts_with("--") {
+            if !["--verbose", "--images", "--perturb"].contains(&a.as_str()) {
+                eprintln!("detect-eval: unknown option {a}\n{usage}");
+                std::process::exit(2);
+            }
+        } else {
+            dirs.push(PathBuf::from(a));
+        }
+        k += 1;
+    }
+    if dirs.is_empty() {
+        eprintln!("{usage}");
         std::process::exit(2);
-    };
+    }
     let flag = |name: &str| {
         args.iter()
             .position(|a| a == name)
             .and_then(|i| args.get(i + 1))
             .cloned()
     };
-    let dir = PathBuf::from(dir);
     let debug = flag("--debug").map(PathBuf::from);
     let verbose = args.iter().any(|a| a == "--verbose");
     let perturbed = args.iter().any(|a| a == "--perturb");
-    // Only the images whose file name contains this (the overall lines
-    // then summarise those alone).
+    // Only the images whose file name contains this (the summaries then
+    // cover those alone).
     let only = flag("--only");
     let template_id = flag("--template").unwrap_or_else(|| restyle_detect::DEFAULT_TEMPLATE.into());
-    let gt_path = dir.join("ground_truth.json");
-    let gt: Value = match std::fs::read_to_string(&gt_path)
-        .map_err(|e| e.to_string())
-        .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
-    {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("detect-eval: {}: {e}", gt_path.display());
-            std::process::exit(2);
-        }
-    };
     let templates = match load_templates(&template_id) {
         Ok((t, notes)) => {
             for n in notes {
@@ -179,133 +191,98 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let find = |name: &str| -> Option<PathBuf> {
-        [dir.join("images").join(name), dir.join(name)]
-            .into_iter()
-            .find(|p| p.is_file())
-    };
-    println!(
-        "| image | eval | template | confidence | wheel centre err % W | wheel radius err % | key points median err % L | roof % L | belt % L | rocker % L | ms |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    let (mut all_c, mut all_r, mut all_k, mut times) = (vec![], vec![], vec![], vec![]);
-    let mut lines: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
-    let mut negatives = Vec::new();
+    let mut rows: Vec<report::Row> = Vec::new();
     let mut stages = Vec::new();
-    let (mut cars, mut with_wheels) = (0, 0);
     // The images found, for `--perturb`.
     let mut cases: Vec<(String, PathBuf, Value)> = Vec::new();
-    for (name, truth) in gt.as_object().into_iter().flatten() {
-        if name.starts_with('_') || only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
-            continue;
-        }
-        let Some(path) = find(name) else {
-            eprintln!("detect-eval: {name}: not found in {}", dir.display());
-            continue;
-        };
-        let img = match restyle_host::imageio::read_image(&path) {
-            Ok(i) => i,
+    for dir in &dirs {
+        let gt_path = dir.join("ground_truth.json");
+        let gt: Value = match std::fs::read_to_string(&gt_path)
+            .map_err(|e| e.to_string())
+            .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
+        {
+            Ok(v) => v,
             Err(e) => {
-                eprintln!("detect-eval: {e}");
-                continue;
+                eprintln!("detect-eval: {}: {e}", gt_path.display());
+                std::process::exit(2);
             }
         };
-        let width = img.width() as f64;
-        let mut opts = Options::default();
-        if let Some(d) = &debug {
-            opts.debug = Some(d.join(Path::new(name).file_stem().unwrap_or_default()));
-        }
-        let t = Instant::now();
-        let found = detect_any(&img, &templates, &opts, &Host::detached());
-        let used = found.template.rsplit('.').next().unwrap_or("").to_owned();
-        let ms = t.elapsed().as_secs_f64() * 1e3;
-        times.push(ms);
-        stages.push(format!(
-            "{name}: {}",
-            joined(&found.timings, |(s, t)| format!("{s} {t:.0}"))
-        ));
-        let eval = truth.get("eval").and_then(Value::as_str).unwrap_or("");
-        if eval == "negative" {
-            negatives.push((name.clone(), found.confidence, found.curves.len()));
-            cases.push((name.clone(), path, truth.clone()));
-            println!(
-                "| {name} | negative | {used} | {:.2} | – | – | – | – | – | – | {ms:.0} |",
-                found.confidence
-            );
-            continue;
-        }
-        cars += 1;
-        let sc = score(&found, truth, width, &|p| p, &|r| r);
-        if sc.wheels {
-            with_wheels += 1;
-        }
-        if verbose {
-            eprintln!(
-                "{name}: templates by confidence: {}",
-                joined(&found.ranking, |(id, c)| format!("{id} {c:.3}"))
-            );
-            eprintln!(
-                "{name}: key point errors (% of length): {}",
-                sc.detail.join(", ")
-            );
-            eprintln!(
-                "{name}: curve confidence: {}",
-                joined(&found.curve_confidence, |(l, c)| format!("{l} {c:.2}"))
-            );
-        }
-        for (label, d) in LINES.iter().zip(sc.lines) {
-            if let Some(d) = d {
-                lines.entry(label).or_default().push(d);
+        let set = report::set_name(dir, &gt);
+        let find = |name: &str| -> Option<PathBuf> {
+            [dir.join("images").join(name), dir.join(name)]
+                .into_iter()
+                .find(|p| p.is_file())
+        };
+        let entries: Vec<(&String, &Value)> = gt
+            .as_object()
+            .into_iter()
+            .flatten()
+            .filter(|(name, _)| {
+                !name.starts_with('_') && only.as_ref().is_none_or(|o| name.contains(o.as_str()))
+            })
+            .collect();
+        let total = entries.len();
+        for (n, (name, truth)) in entries.into_iter().enumerate() {
+            if total > 20 && (n + 1) % 50 == 0 {
+                eprintln!("detect-eval: {set}: {} of {total}", n + 1);
             }
+            let Some(path) = find(name) else {
+                eprintln!("detect-eval: {name}: not found in {}", dir.display());
+                continue;
+            };
+            let img = match restyle_host::imageio::read_image(&path) {
+                Ok(i) => i,
+                Err(e) => {
+                    eprintln!("detect-eval: {e}");
+                    continue;
+                }
+            };
+            let width = img.width() as f64;
+            let mut opts = Options::default();
+            if let Some(d) = &debug {
+                opts.debug = Some(d.join(Path::new(name).file_stem().unwrap_or_default()));
+            }
+            let t = Instant::now();
+            let found = detect_any(&img, &templates, &opts, &Host::detached());
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            drop(img);
+            stages.push(format!(
+                "{name}: {}",
+                joined(&found.timings, |(s, t)| format!("{s} {t:.0}"))
+            ));
+            let sc = score(&found, truth, width, &|p| p, &|r| r);
+            if verbose {
+                eprintln!(
+                    "{name}: templates by confidence: {}",
+                    joined(&found.ranking, |(id, c)| format!("{id} {c:.3}"))
+                );
+                eprintln!(
+                    "{name}: key point errors (% of length): {}",
+                    sc.detail.join(", ")
+                );
+                eprintln!(
+                    "{name}: curve confidence: {}",
+                    joined(&found.curve_confidence, |(l, c)| format!("{l} {c:.2}"))
+                );
+            }
+            rows.push(report::Row::new(&set, name, truth, &found, sc, ms, width));
+            cases.push((name.clone(), path, truth.clone()));
         }
-        println!(
-            "| {name} | {eval} | {used} | {:.2} | {} | {} | {} | {} | {ms:.0} |",
-            found.confidence,
-            fmt(sc.centre),
-            fmt(sc.radius),
-            fmt(sc.keypoints),
-            joined(&sc.lines, |d| fmt(*d)).replace(", ", " | ")
-        );
-        all_c.extend(sc.centre);
-        all_r.extend(sc.radius);
-        all_k.extend(sc.keypoints);
-        cases.push((name.clone(), path, truth.clone()));
     }
     if let (Some(o), true) = (&only, cases.is_empty()) {
         eprintln!(
-            "detect-eval: --only {o}: no image named in {} has that in its name",
-            gt_path.display()
+            "detect-eval: --only {o}: no image named in the ground truth has that in its name"
         );
         std::process::exit(2);
     }
-    println!();
-    println!("overall: both wheels found on {with_wheels} of {cars} car images");
-    println!(
-        "overall (where found): wheel centre error max {} % of width (target ≤ 2), radius error max {} % (≤ 10), \
-         key points median of per-image medians {} % of length (≤ 3), time median {} ms (< 1000)",
-        fmt(all_c.iter().copied().reduce(f64::max)),
-        fmt(all_r.iter().copied().reduce(f64::max)),
-        fmt(median(all_k)),
-        fmt(median(times))
-    );
-    for (label, v) in &lines {
-        let mean = v.iter().sum::<f64>() / v.len() as f64;
-        println!(
-            "overall: {label} mean distance {mean:.2} % of length over {} images (≤ 1.5)",
-            v.len()
-        );
-    }
-    println!();
-    println!("stage times (ms):");
-    for s in stages {
-        println!("- {s}");
-    }
-    for (name, conf, n) in negatives {
-        println!(
-            "negative: {name}: confidence {conf:.2} (threshold {:.2}), {n} curves {}",
-            Options::default().min_confidence,
-            if n == 0 { "✓" } else { "✗" }
-        );
+    let per_image = args.iter().any(|a| a == "--images") || rows.len() <= 20;
+    report::print(&rows, per_image, Options::default().min_confidence);
+    if per_image {
+        println!();
+        println!("stage times (ms):");
+        for s in stages {
+            println!("- {s}");
+        }
     }
     if perturbed {
         stability(&cases, &templates, debug.as_deref());
@@ -425,5 +402,34 @@ fn stability(
     println!();
     for line in summary {
         println!("stability: {line}");
+    }
+}
+
+/// `detect-eval synth DIR [--count N] [--seed S]`.
+fn synth_command(args: &[String]) {
+    let usage = "usage: detect-eval synth DIR [--count N (300)] [--seed S (1)]";
+    let Some(dir) = args.first().filter(|a| !a.starts_with("--")) else {
+        eprintln!("{usage}");
+        std::process::exit(2);
+    };
+    let number = |name: &str, default: u64| -> u64 {
+        match args.iter().position(|a| a == name) {
+            None => default,
+            Some(i) => match args.get(i + 1).and_then(|v| v.parse().ok()) {
+                Some(v) => v,
+                None => {
+                    eprintln!("detect-eval synth: {name} needs a whole number\n{usage}");
+                    std::process::exit(2);
+                }
+            },
+        }
+    };
+    let (count, seed) = (number("--count", 300) as usize, number("--seed", 1));
+    match synth::generate(Path::new(dir), count, seed) {
+        Ok(n) => eprintln!("synth: {n} scenes of seed {seed} in {dir}"),
+        Err(e) => {
+            eprintln!("detect-eval synth: {e}");
+            std::process::exit(1);
+        }
     }
 }

@@ -1,0 +1,319 @@
+//! The report: one row per picture, then per set (a folder: the real one,
+//! a synthetic one) the targets of issue 14 by body kind and by picture
+//! condition, the negatives, and how well confidence ranks correct
+//! detections (ROC AUC).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use restyle_detect::Detection;
+use serde_json::Value;
+
+use crate::{LINES, Scores, fmt, median};
+
+/// Targets: wheel centre ≤ 2 % of the width, radius ≤ 10 %, key points ≤
+/// 3 % of the length (median), each line ≤ 1.5 % mean distance.
+pub const CENTRE: f64 = 2.0;
+pub const RADIUS: f64 = 10.0;
+pub const KEYPOINTS: f64 = 3.0;
+pub const LINE: f64 = 1.5;
+
+pub struct Row {
+    pub set: String,
+    pub name: String,
+    pub kind: String,
+    pub groups: Vec<String>,
+    /// full | partial | wheels | robustness | negative.
+    pub eval: String,
+    pub template: String,
+    pub confidence: f64,
+    pub margin: Option<f64>,
+    /// Curves returned (a negative must have none).
+    pub curves: usize,
+    pub scores: Scores,
+    /// Per line of [`LINES`]: whether the truth has it (and it is scored).
+    pub expected: [bool; 3],
+    pub ms: f64,
+    pub width: f64,
+}
+
+/// A set's name: the folder's, with `(synthetic, seed S)` when made by
+/// `detect-eval synth`.
+pub fn set_name(dir: &Path, gt: &Value) -> String {
+    let base = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string());
+    match gt.get("_generator") {
+        Some(g) => format!("{base} (synthetic, seed {})", g["seed"]),
+        None => base,
+    }
+}
+
+/// The body kind of a ground-truth entry: `synth.kind`, or the first word
+/// of a hand-written `kind` ("car (5-door hatchback …)" → car).
+fn kind_of(truth: &Value) -> String {
+    if let Some(k) = truth["synth"]["kind"].as_str() {
+        return k.into();
+    }
+    let k = truth["kind"].as_str().unwrap_or("");
+    let word = k.split([' ', '(', ',']).next().unwrap_or("").to_lowercase();
+    if truth["eval"].as_str() == Some("negative") {
+        "non-vehicle".into()
+    } else if word.is_empty() {
+        "unknown".into()
+    } else {
+        word
+    }
+}
+
+impl Row {
+    pub fn new(
+        set: &str,
+        name: &str,
+        truth: &Value,
+        found: &Detection,
+        scores: Scores,
+        ms: f64,
+        width: f64,
+    ) -> Self {
+        let eval = truth["eval"].as_str().unwrap_or("full").to_owned();
+        let groups = match truth["synth"]["groups"].as_array() {
+            Some(g) => g
+                .iter()
+                .filter_map(|v| v.as_str().map(String::from))
+                .collect(),
+            None => vec!["real".into()],
+        };
+        let expected = LINES.map(|l| {
+            eval == "full"
+                && truth["polylines"][l]
+                    .as_array()
+                    .is_some_and(|v| v.len() >= 2)
+        });
+        Self {
+            set: set.into(),
+            name: name.into(),
+            kind: kind_of(truth),
+            groups,
+            eval,
+            template: found.template.rsplit('.').next().unwrap_or("").to_owned(),
+            confidence: found.confidence,
+            margin: found.margin,
+            curves: found.curves.len(),
+            scores,
+            expected,
+            ms,
+            width,
+        }
+    }
+
+    pub fn negative(&self) -> bool {
+        self.eval == "negative"
+    }
+
+    /// A negative left alone: no curves, confidence under the threshold.
+    pub fn rejected(&self, threshold: f64) -> bool {
+        self.curves == 0 && self.confidence < threshold
+    }
+
+    /// Both wheels within the targets.
+    pub fn wheels_ok(&self) -> bool {
+        self.scores.wheels
+            && self.scores.centre.is_some_and(|c| c <= CENTRE)
+            && self.scores.radius.is_some_and(|r| r <= RADIUS)
+    }
+
+    /// Line `k` met (None: not scored on this picture).
+    pub fn line_ok(&self, k: usize) -> Option<bool> {
+        self.expected[k].then(|| self.scores.lines[k].is_some_and(|d| d <= LINE))
+    }
+
+    /// Correct: wheels and every scored line within the targets.
+    pub fn correct(&self) -> bool {
+        self.wheels_ok() && (0..3).all(|k| self.line_ok(k) != Some(false))
+    }
+}
+
+/// Percentage `a` of `b` as "a/b (p %)".
+fn share(a: usize, b: usize) -> String {
+    if b == 0 {
+        "–".into()
+    } else {
+        format!("{a}/{b} ({:.0} %)", 100.0 * a as f64 / b as f64)
+    }
+}
+
+/// ROC AUC of `score` separating `positive` from the rest (ties count
+/// half); None without both classes.
+pub fn auc(items: &[(f64, bool)]) -> Option<f64> {
+    let pos: Vec<f64> = items.iter().filter(|i| i.1).map(|i| i.0).collect();
+    let neg: Vec<f64> = items.iter().filter(|i| !i.1).map(|i| i.0).collect();
+    if pos.is_empty() || neg.is_empty() {
+        return None;
+    }
+    let mut wins = 0.0;
+    for p in &pos {
+        for n in &neg {
+            wins += if p > n {
+                1.0
+            } else if p == n {
+                0.5
+            } else {
+                0.0
+            };
+        }
+    }
+    Some(wins / (pos.len() * neg.len()) as f64)
+}
+
+/// One summary line over `rows` (vehicles only; negatives apart).
+fn summary_cells(rows: &[&Row], threshold: f64) -> String {
+    let vehicles: Vec<&&Row> = rows.iter().filter(|r| !r.negative()).collect();
+    let negatives: Vec<&&Row> = rows.iter().filter(|r| r.negative()).collect();
+    let wheels = vehicles.iter().filter(|r| r.wheels_ok()).count();
+    let kp: Vec<f64> = vehicles.iter().filter_map(|r| r.scores.keypoints).collect();
+    let line = |k: usize| {
+        let scored: Vec<bool> = vehicles.iter().filter_map(|r| r.line_ok(k)).collect();
+        share(scored.iter().filter(|&&b| b).count(), scored.len())
+    };
+    let mut ms: Vec<f64> = rows.iter().map(|r| r.ms).collect();
+    ms.sort_by(f64::total_cmp);
+    format!(
+        "{} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        vehicles.len(),
+        share(wheels, vehicles.len()),
+        fmt(median(kp)),
+        line(0),
+        line(1),
+        line(2),
+        share(
+            vehicles.iter().filter(|r| r.correct()).count(),
+            vehicles.len()
+        ),
+        share(
+            negatives.iter().filter(|r| r.rejected(threshold)).count(),
+            negatives.len()
+        ),
+        fmt(median(ms)),
+    )
+}
+
+const HEADER: &str = "| vehicles | wheels within targets | key points median % L | roof ≤ 1.5 % | belt ≤ 1.5 % | rocker ≤ 1.5 % | all targets | negatives rejected | ms median |";
+const RULE: &str = "|---|---|---|---|---|---|---|---|---|---|";
+
+/// Print the per-image table (when asked) and every set's summaries.
+pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
+    if per_image {
+        println!(
+            "| set | image | eval | template | confidence | margin | wheel centre err % W | wheel radius err % | key points median err % L | roof % L | belt % L | rocker % L | ms |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        for r in rows {
+            let s = &r.scores;
+            println!(
+                "| {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.0} |",
+                r.set,
+                r.name,
+                r.eval,
+                r.template,
+                r.confidence,
+                fmt(r.margin),
+                fmt(s.centre),
+                fmt(s.radius),
+                fmt(s.keypoints),
+                fmt(s.lines[0]),
+                fmt(s.lines[1]),
+                fmt(s.lines[2]),
+                r.ms
+            );
+        }
+        println!();
+    }
+    let mut sets: Vec<&str> = rows.iter().map(|r| r.set.as_str()).collect();
+    sets.dedup();
+    // Side by side: every set's overall line first.
+    println!(
+        "## Overall, per set (targets: wheels ≥ 90 %, lines ≥ 80 %, key points ≤ {KEYPOINTS} %, every negative rejected)"
+    );
+    println!();
+    println!("| set {HEADER}");
+    println!("{RULE}");
+    for set in &sets {
+        let of: Vec<&Row> = rows.iter().filter(|r| r.set == *set).collect();
+        println!("| {set} | {}", summary_cells(&of, threshold));
+    }
+    for set in &sets {
+        let of: Vec<&Row> = rows.iter().filter(|r| r.set == *set).collect();
+        for (title, key) in [("body kind", 0), ("condition", 1)] {
+            let mut groups: BTreeMap<&str, Vec<&Row>> = BTreeMap::new();
+            for r in &of {
+                if key == 0 {
+                    groups.entry(r.kind.as_str()).or_default().push(r);
+                } else {
+                    for g in &r.groups {
+                        groups.entry(g.as_str()).or_default().push(r);
+                    }
+                }
+            }
+            println!();
+            println!("### {set}: by {title}");
+            println!();
+            println!("| {title} {HEADER}");
+            println!("{RULE}");
+            for (g, rs) in &groups {
+                println!("| {g} | {}", summary_cells(rs, threshold));
+            }
+        }
+        // Confidence: does it rank correct detections above wrong ones?
+        let ranked: Vec<(f64, bool)> = of
+            .iter()
+            .filter(|r| !r.negative() && r.eval == "full")
+            .map(|r| (r.confidence, r.correct()))
+            .collect();
+        let with_neg: Vec<(f64, bool)> = of
+            .iter()
+            .filter(|r| r.eval == "full" || r.negative())
+            .map(|r| (r.confidence, !r.negative() && r.correct()))
+            .collect();
+        println!();
+        println!(
+            "{set}: confidence ROC AUC, correct vs wrong detections (full-eval vehicles, {} pictures): {}; with the negatives counted as wrong: {}",
+            ranked.len(),
+            fmt(auc(&ranked)),
+            fmt(auc(&with_neg)),
+        );
+        let near: Vec<f64> = of
+            .iter()
+            .filter(|r| (1000.0..=2200.0).contains(&r.width))
+            .map(|r| r.ms)
+            .collect();
+        let mut sorted = near.clone();
+        sorted.sort_by(f64::total_cmp);
+        println!(
+            "{set}: time on pictures 1000–2200 px wide: median {} ms, max {} ms over {} (target < 1000 ms at 1500 px)",
+            fmt(median(near)),
+            fmt(sorted.last().copied()),
+            sorted.len()
+        );
+        for r in of.iter().filter(|r| r.negative() && !r.rejected(threshold)) {
+            println!(
+                "{set}: negative {} not rejected: confidence {:.2} (threshold {threshold:.2}), {} curves",
+                r.name, r.confidence, r.curves
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auc_of_a_perfect_and_a_useless_ranking() {
+        assert_eq!(auc(&[(0.9, true), (0.8, true), (0.2, false)]), Some(1.0));
+        assert_eq!(auc(&[(0.1, true), (0.8, false)]), Some(0.0));
+        assert_eq!(auc(&[(0.5, true), (0.5, false)]), Some(0.5));
+        assert_eq!(auc(&[(0.5, true)]), None);
+    }
+}
