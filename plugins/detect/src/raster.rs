@@ -26,38 +26,82 @@ pub struct Working {
 /// Composite over white (cut-outs have transparent backgrounds) and
 /// convert to float RGB.
 pub fn to_rgbf(img: &Image) -> Rgbf {
-    let (w, h) = (img.width(), img.height());
-    let max = img.max_value() as f32;
+    to_rgbf_shrunk(img, 1)
+}
+
+/// [`to_rgbf`] of the picture shrunk by the whole factor `k`: every
+/// output pixel the mean of a `k`×`k` block (clipped at the right and
+/// bottom). The float copy is made at the reduced size, so a huge input
+/// never exists as floats (a 6000-px photo was copied whole first: 38 %
+/// of detection's time and 170 MB; a 26 000² one, 8 GB).
+pub fn to_rgbf_shrunk(img: &Image, k: u32) -> Rgbf {
+    use rayon::prelude::*;
+    let k = k.max(1) as usize;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let (ow, oh) = (w.div_ceil(k).max(1), h.div_ceil(k).max(1));
     let ch = img.layout().channels();
-    let sample = |i: usize| -> f32 {
-        match img.pixels() {
-            Pixels::U8(v) => v[i] as f32 / max,
-            Pixels::U16(v) => v[i] as f32 / max,
-        }
-    };
-    let mut out = Rgbf::new(w, h);
-    for (k, px) in out.pixels_mut().enumerate() {
-        let b = k * ch;
-        let (rgb, a) = match img.layout() {
-            ColorLayout::Gray => ([sample(b); 3], 1.0),
-            ColorLayout::GrayAlpha => ([sample(b); 3], sample(b + 1)),
-            ColorLayout::Rgb => ([sample(b), sample(b + 1), sample(b + 2)], 1.0),
-            ColorLayout::Rgba => ([sample(b), sample(b + 1), sample(b + 2)], sample(b + 3)),
-        };
-        px.0 = rgb.map(|c| c * a + (1.0 - a));
-    }
-    out
+    let alpha = matches!(img.layout(), ColorLayout::GrayAlpha | ColorLayout::Rgba);
+    let grey = matches!(img.layout(), ColorLayout::Gray | ColorLayout::GrayAlpha);
+    // Samples as floats through a table (8 bit) or a division (16 bit).
+    let lut: Vec<f32> = (0..256).map(|v| v as f32 / 255.0).collect();
+    let max = img.max_value() as f32;
+    let mut data = vec![0.0f32; ow * oh * 3];
+    data.par_chunks_mut(ow * 3)
+        .enumerate()
+        .for_each(|(oy, row)| {
+            let (y0, y1) = (oy * k, ((oy + 1) * k).min(h));
+            let mut acc = vec![[0.0f32; 3]; ow];
+            let mut px = vec![0.0f32; w * ch];
+            for y in y0..y1 {
+                // One input row as floats, then composited into the blocks.
+                match img.pixels() {
+                    Pixels::U8(v) => {
+                        for (o, &s) in px.iter_mut().zip(&v[y * w * ch..(y + 1) * w * ch]) {
+                            *o = lut[s as usize];
+                        }
+                    }
+                    Pixels::U16(v) => {
+                        for (o, &s) in px.iter_mut().zip(&v[y * w * ch..(y + 1) * w * ch]) {
+                            *o = s as f32 / max;
+                        }
+                    }
+                }
+                for (x, p) in px.chunks_exact(ch).enumerate() {
+                    let a = if alpha { p[ch - 1] } else { 1.0 };
+                    let rgb = if grey { [p[0]; 3] } else { [p[0], p[1], p[2]] };
+                    let cell = &mut acc[x / k];
+                    for c in 0..3 {
+                        cell[c] += rgb[c] * a + (1.0 - a);
+                    }
+                }
+            }
+            for (ox, cell) in acc.iter().enumerate() {
+                let n = ((y1 - y0) * (((ox + 1) * k).min(w) - ox * k)).max(1) as f32;
+                row[ox * 3..ox * 3 + 3].copy_from_slice(&cell.map(|v| v / n));
+            }
+        });
+    Rgbf::from_raw(ow as u32, oh as u32, data).expect("buffer of its own size")
 }
 
 /// Scale to the working width (up or down), keeping the aspect ratio.
+/// Downscaling by more than 2 first averages whole blocks while
+/// converting ([`to_rgbf_shrunk`]), so memory and time follow the working
+/// size, not the input's.
 pub fn working(img: &Image) -> Working {
-    let rgb = to_rgbf(img);
     // Width 1500 as the paper normalises (its cars are wider than tall);
     // a picture taller than wide gets height 1500 instead.
     let scale =
         (img.width() as f64 / WORK_WIDTH as f64).max(img.height() as f64 / MAX_HEIGHT as f64);
     let w = ((img.width() as f64 / scale).round() as u32).clamp(1, WORK_WIDTH);
     let h = ((img.height() as f64 / scale).round() as u32).clamp(1, MAX_HEIGHT);
+    // Block-average by the whole part of the factor (at least the
+    // working size remains), the rest by the triangle filter.
+    let k = if scale >= 2.0 {
+        scale.floor() as u32
+    } else {
+        1
+    };
+    let rgb = to_rgbf_shrunk(img, k);
     // Triangle both ways: smooth when upscaling small cut-outs (no
     // ringing halos for the edge detector), area-like when downscaling.
     let rgb = image::imageops::resize(&rgb, w, h, image::imageops::FilterType::Triangle);
@@ -82,5 +126,38 @@ mod tests {
         assert!((t.rgb.height() as f64 * t.scale - 2000.0).abs() < 1.0);
         let upright = working(&Image::blank(197, 592, ColorLayout::Rgba, 8));
         assert_eq!(upright.rgb.height(), 1500);
+    }
+
+    #[test]
+    fn a_huge_picture_is_shrunk_while_converting_and_keeps_its_content() {
+        // 6000 × 3000, left half black, right half white, a transparent
+        // band on top (over white): block means, then the triangle rest.
+        let (w, h) = (6000u32, 3000u32);
+        let mut px = vec![0u8; (w * h * 4) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let i = ((y * w + x) * 4) as usize;
+                let v = if x < w / 2 { 0 } else { 255 };
+                px[i..i + 3].copy_from_slice(&[v, v, v]);
+                px[i + 3] = if y < 300 { 0 } else { 255 };
+            }
+        }
+        let img = Image::new(w, h, ColorLayout::Rgba, Pixels::U8(px)).unwrap();
+        let shrunk = to_rgbf_shrunk(&img, 4);
+        assert_eq!((shrunk.width(), shrunk.height()), (1500, 750));
+        let wk = working(&img);
+        assert_eq!((wk.rgb.width(), wk.rgb.height()), (1500, 750));
+        assert!((wk.scale - 4.0).abs() < 1e-12);
+        let at = |x: u32, y: u32| wk.rgb.get_pixel(x, y).0[0];
+        assert!(at(100, 400) < 0.01, "black stays black");
+        assert!(at(1400, 400) > 0.99, "white stays white");
+        assert!(at(100, 20) > 0.99, "transparent is white");
+        // The edge stays where it was, within a working pixel.
+        let edge = (0..1500).find(|&x| at(x, 400) > 0.5).unwrap();
+        assert!((edge as i64 - 750).abs() <= 1, "{edge}");
+        // Odd sizes: the last block is clipped, not dropped.
+        let odd = Image::blank(10, 7, ColorLayout::Gray, 8);
+        let o = to_rgbf_shrunk(&odd, 4);
+        assert_eq!((o.width(), o.height()), (3, 2));
     }
 }

@@ -41,6 +41,10 @@ struct Scores {
     detail: Vec<String>,
     /// Mean distance of each of [`LINES`], % of the car's length.
     lines: [Option<f64>; 3],
+    /// The wheels were found but front and rear swapped (the facing
+    /// decision failed): matched the other way round they are within
+    /// the centre target.
+    swapped: bool,
 }
 
 /// Score `found` (in some image's pixels; `back` takes its points, and
@@ -54,12 +58,20 @@ fn score(
 ) -> Scores {
     // Wheels, matched front-to-front.
     let (mut ce, mut re) = (vec![], vec![]);
+    let mut crossed = vec![];
+    let truth_wheels = truth["wheels"].as_array().map_or(0, Vec::len);
     for (k, w) in truth["wheels"].as_array().into_iter().flatten().enumerate() {
         let (Some(cx), Some(cy), Some(r)) =
             (w["cx"].as_f64(), w["cy"].as_f64(), w["r_tire"].as_f64())
         else {
             continue;
         };
+        if let Some(d) = found
+            .wheels
+            .get((truth_wheels.max(1) - 1).saturating_sub(k))
+        {
+            crossed.push(dist(back([d.cx, d.cy]), [cx, cy]) / width * 100.0);
+        }
         if let Some(d) = found.wheels.get(k) {
             ce.push(dist(back([d.cx, d.cy]), [cx, cy]) / width * 100.0);
             re.push((back_length(d.r) - r).abs() / r * 100.0);
@@ -94,7 +106,12 @@ fn score(
         (poly.len() >= 2).then(|| line_distance(&chain, &poly) / length * 100.0)
     });
     let max = |v: &[f64]| v.iter().copied().reduce(f64::max);
+    let worst = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
     Scores {
+        swapped: found.wheels.len() == 2
+            && crossed.len() == 2
+            && worst(&crossed) <= 2.0
+            && worst(&ce) > 2.0,
         wheels: found.wheels.len() == 2,
         centre: max(&ce),
         radius: max(&re),

@@ -296,6 +296,20 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
             fmt(sorted.last().copied()),
             sorted.len()
         );
+        let swapped: Vec<&str> = of
+            .iter()
+            .filter(|r| r.scores.swapped)
+            .map(|r| r.name.as_str())
+            .collect();
+        println!(
+            "{set}: front and rear swapped (wheels right, facing wrong) on {} pictures{}",
+            swapped.len(),
+            if swapped.is_empty() || swapped.len() > 60 {
+                String::new()
+            } else {
+                format!(": {}", swapped.join(", "))
+            }
+        );
         for r in of.iter().filter(|r| r.negative() && !r.rejected(threshold)) {
             println!(
                 "{set}: negative {} not rejected: confidence {:.2} (threshold {threshold:.2}), {} curves",
