@@ -241,7 +241,7 @@ impl Debug {
         rgb: &Rgbf,
         index: &PointIndex,
         template: &Template,
-        frame: &crate::detect::Frame,
+        frame: &crate::frame::Frame,
         deformation: &Deformation,
     ) {
         if !self.on() {

@@ -1,5 +1,11 @@
-//! The detection pipeline, stage by stage (paper §2.1); each stage is its
-//! own module and this one only strings them together.
+//! The detection pipeline of the paper's §2.1, read top to bottom:
+//! normalise ([`raster`]), edges ([`edges`]), chains ([`chains`]), quadric
+//! pieces ([`quadric`]), the anchor (wheels: [`hough`] then
+//! [`crate::tyres`]; boxes: [`crate::silhouette`]), then per template the
+//! placement ([`crate::place`]: frame, height search, CPD, tracing) and
+//! the result ([`fit`] and [`crate::assemble`]). Each stage is its own
+//! module; this one only strings them together. Tuned constants live in
+//! [`crate::tuning`].
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -7,44 +13,26 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use restyle_sdk::template::{Anchor, Orientation, Template};
+use restyle_sdk::template::{Anchor, Template};
 use restyle_sdk::{Curve, Host, Image};
 
+use crate::anchor::AnchorFound;
+use crate::assemble::{extreme_direction, outline, round3, snap_joints};
 use crate::chains::{self, Chain};
 use crate::debug::Debug;
 use crate::edges::{self, EdgeParams, Edges};
 use crate::fit::{dist, fit_chain};
+use crate::frame::Frame;
 use crate::hough::{self, Circle};
+use crate::place::{Fit, place, top_edges};
 use crate::quadric::{self, Piece};
 use crate::raster;
-use crate::register::{self, CpdParams, Deformation};
-use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
-
-/// ε of the log-brightness edges used first on a dark picture.
-pub const LOG_EPSILON: f32 = 0.1;
-
-/// Mean brightness (0..1) below which a picture counts as dark.
-pub const DARK: f32 = 0.3;
-
-/// On log-brightness edges, merged pieces shorter than this fraction of
-/// the anchor's length (the wheelbase) are left out of registration and
-/// selection. Those edges amplify texture — foliage, grass — into short
-/// pieces everywhere, which pulled the template into the trees of the
-/// orchard photo; body lines run for a good part of the wheelbase.
-/// Chosen on that one photo, and the line means over the evaluation set
-/// swing with it (docs/benchmarks.md: with linking, 0.06–0.20 gave roof
-/// means of 1.05–1.76 % of length); plain edges keep every piece, since a
-/// sketch's strokes are short.
-pub const TEXTURE_PIECE: f64 = 0.1;
-
-/// Pieces of different chains whose ends are at most this far apart (px at
-/// the working width) may be linked into one ([`quadric::link`]).
-pub const LINK_GAP: f64 = 6.0;
-/// … if they continue each other's direction within this angle (radians,
-/// about 30°). On the evaluation set (docs/benchmarks.md) gaps of 4–10 px
-/// and angles of 0.5–0.7 rad gave about the same lines; 0.3 rad linked too
-/// little to mend the orchard photo's roof.
-pub const LINK_TURN: f64 = 0.5;
+use crate::select::{DistanceMap, EdgePoint, PointIndex};
+use crate::silhouette::silhouette_box;
+pub use crate::tuning::{
+    DARK, JOINT_SNAP, LINK_GAP, LINK_TURN, LOG_EPSILON, MIN_CURVE_COVERAGE, TEXTURE_PIECE,
+};
+use crate::tyres::tyres_of;
 
 fn mean_brightness(rgb: &raster::Rgbf) -> f32 {
     let n = (rgb.width() as usize * rgb.height() as usize).max(1) as f32;
@@ -53,21 +41,6 @@ fn mean_brightness(rgb: &raster::Rgbf) -> f32 {
         .sum::<f32>()
         / n
 }
-
-/// A template curve with less of its length on image edges than this is
-/// reported as not found instead of returned.
-pub const MIN_CURVE_COVERAGE: f64 = 0.2;
-
-/// How far (× the curve's chord) a found curve's end may move onto the key
-/// point it shares with other found curves ([`snap_joints`]), so ends
-/// fitted a few per cent of a line apart meet while a curve that ends
-/// somewhere else (a rocker stopping short of its arch) is not dragged.
-/// Chosen over the six car images of ../shared/data (`detect-eval`, a
-/// temporary switch): at 0 / 0.05 / 0.1 / 0.2, 6 / 22 / 29 / 35 pairs of
-/// curve ends meet, roof mean 1.19 / 1.14 / 1.28 / 1.32 % of length,
-/// rocker 1.00 / 1.04 / 1.04 / 1.04 %, belt 0.89 % throughout; key points
-/// unchanged (they are the ends' mean already).
-pub const JOINT_SNAP: f64 = 0.05;
 
 /// Detection settings.
 #[derive(Clone, Debug)]
@@ -136,91 +109,6 @@ impl Detection {
             ..Self::default()
         }
     }
-}
-
-/// Maps the template frame into working pixels: an affine map, after the
-/// part of the template above `pivot` (frame y grows downwards, so above
-/// is `y < pivot`) has been stretched in height by `height` and leaned by
-/// `lean` ([`stretch`]).
-#[derive(Clone, Copy, Debug)]
-pub struct Frame {
-    origin: [f64; 2],
-    u: [f64; 2],
-    v: [f64; 2],
-    pivot: f64,
-    height: f64,
-    lean: f64,
-}
-
-impl Frame {
-    /// The affine frame with origin and axes, nothing stretched.
-    fn affine(origin: [f64; 2], u: [f64; 2], v: [f64; 2]) -> Self {
-        Self {
-            origin,
-            u,
-            v,
-            pivot: 0.0,
-            height: 1.0,
-            lean: 0.0,
-        }
-    }
-
-    /// Frame point after the stretch, still in frame units.
-    fn lifted(&self, p: [f64; 2]) -> [f64; 2] {
-        let up = p[1] - self.pivot;
-        if up < 0.0 {
-            [p[0] + self.lean * up, self.pivot + self.height * up]
-        } else {
-            p
-        }
-    }
-
-    /// Frame point → working pixels.
-    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
-        let [x, y] = self.lifted(p);
-        [
-            self.origin[0] + x * self.u[0] + y * self.v[0],
-            self.origin[1] + x * self.u[1] + y * self.v[1],
-        ]
-    }
-
-    /// A direction `d` at frame point `p` → working pixels (not unit).
-    fn direction(&self, p: [f64; 2], d: [f64; 2]) -> [f64; 2] {
-        let [dx, dy] = if p[1] < self.pivot {
-            [d[0] + self.lean * d[1], self.height * d[1]]
-        } else {
-            d
-        };
-        [
-            dx * self.u[0] + dy * self.v[0],
-            dx * self.u[1] + dy * self.v[1],
-        ]
-    }
-
-    fn scale(&self) -> f64 {
-        (self.u[0].hypot(self.u[1]) * self.v[0].hypot(self.v[1])).sqrt()
-    }
-
-    fn axis(&self, o: Orientation) -> Option<[f64; 2]> {
-        let unit = |a: [f64; 2]| {
-            let n = a[0].hypot(a[1]).max(1e-12);
-            [a[0] / n, a[1] / n]
-        };
-        match o {
-            Orientation::Any => None,
-            Orientation::Horizontal => Some(unit(self.u)),
-            Orientation::Vertical => Some(unit(self.v)),
-        }
-    }
-}
-
-/// One placement of the template and what it found.
-struct Fit {
-    frame: Frame,
-    deformation: Deformation,
-    traced: Vec<(usize, select::Traced)>,
-    score: f64,
-    front_is: &'static str,
 }
 
 struct Clock {
@@ -330,6 +218,26 @@ fn detect_working(
     d
 }
 
+/// Edge settings for a picture enlarged to the working width: an input
+/// pixel spans `1 / scale` working pixels, so a sharp step of the input
+/// is a ramp that wide; blurring less than that only measures the
+/// interpolation's ramp (weak, so a small cut-out's lines fell under the
+/// thresholds). The scales grow with the enlargement instead, which
+/// keeps the scale-normalised magnitude of an input step what it is at
+/// full size.
+fn upscaled_edges(p: &EdgeParams, scale: f64) -> EdgeParams {
+    let enlarge = (1.0 / scale) as f32;
+    let k = crate::tuning::UPSCALE_BLUR;
+    let mut out = p.clone();
+    if enlarge > 1.0 && k > 0.0 {
+        out.sigmas = [
+            p.sigmas[0].max(k * enlarge),
+            p.sigmas[1].max(2.0 * k * enlarge),
+        ];
+    }
+    out
+}
+
 /// One pass of the pipeline with these edge settings.
 fn detect_pass(
     work: &raster::Working,
@@ -341,7 +249,7 @@ fn detect_pass(
     let dbg = Debug::new(opts.debug.as_deref());
     let w = work.rgb.width() as f64;
     host.progress(0.1, "edges");
-    let edges = edges::detect(&work.rgb, &opts.edges);
+    let edges = edges::detect(&work.rgb, &upscaled_edges(&opts.edges, work.scale));
     dbg.edges(&edges);
     clock.lap("edges");
     // The user may stop between stages (each well under a second).
@@ -752,442 +660,16 @@ fn finish(
     out
 }
 
-/// Curves of the template that meet at a key point are fitted one by one,
-/// so their ends land a few pixels apart. Where two or more found curves
-/// end at a key point, each end within [`JOINT_SNAP`] × its curve's chord
-/// of that key point (the mean of those ends) moves onto it, its handle
-/// along, so the tangent is kept and the lines meet: editors keep lines
-/// that meet, met (`restyle_sdk::joints`).
-fn snap_joints(out: &mut Detection, template: &Template, ends: &BTreeMap<&str, Vec<[f64; 2]>>) {
-    for curve in &mut out.curves {
-        let Some(tc) = template.curves.iter().find(|t| t.label == curve.label) else {
-            continue;
-        };
-        let chord = curve.source.start().distance(curve.source.end());
-        let n = curve.source.points().len();
-        for (name, pi, hi) in [(&tc.from, 0, 1), (&tc.to, n - 1, n - 2)] {
-            if ends.get(name.as_str()).is_none_or(|v| v.len() < 2) {
-                continue;
-            }
-            let Some(kp) = out.keypoints.get(name) else {
-                continue;
-            };
-            let kp = restyle_sdk::Point::new(kp[0], kp[1]);
-            let pts = curve.source.points_mut();
-            let d = kp - pts[pi];
-            if d.norm() <= JOINT_SNAP * chord {
-                pts[pi] = kp;
-                pts[hi] = pts[hi] + d;
-            }
-        }
-    }
-}
-
-/// The frame's length axis (±u) when key point `p` is the extreme of
-/// template curve `c` along it, at a bulge rather than an end: a bumper tip
-/// is the frontmost point of the front profile. Snapping to the nearest
-/// found point corrects a registered key point across its curve but not
-/// along it; at such a tip the error is along. (Extremes across the length
-/// — a roof top, an arch top — were tried too and measured worse than
-/// snapping: flat roofs and wiggly traced arches move their extreme.)
-/// `pts` is the curve's [`outline`].
-fn extreme_direction(pts: &[[f64; 2]], p: [f64; 2]) -> Option<[f64; 2]> {
-    let (first, last) = (*pts.first()?, *pts.last()?);
-    if pts
-        .iter()
-        .map(|&q| dist(q, p))
-        .fold(f64::INFINITY, f64::min)
-        > 0.01
-    {
-        return None;
-    }
-    [[1.0, 0.0], [-1.0, 0.0]].into_iter().find(|d: &[f64; 2]| {
-        let along = |q: [f64; 2]| q[0] * d[0] + q[1] * d[1];
-        let top = pts
-            .iter()
-            .map(|&q| along(q))
-            .fold(f64::NEG_INFINITY, f64::max);
-        // At the extreme, and the extreme a bulge, not an end.
-        along(p) >= top - 0.005 && along(first) < top - 0.01 && along(last) < top - 0.01
-    })
-}
-
-/// A template curve as points 0.002 (of the wheelbase) apart, template
-/// frame.
-fn outline(c: &restyle_sdk::template::TemplateCurve) -> Vec<[f64; 2]> {
-    c.chain()
-        .sample_by_arc_step(0.002)
-        .iter()
-        .map(|s| [s.point.x, s.point.y])
-        .collect()
-}
-
-enum AnchorFound {
-    Wheels(hough::WheelPair),
-    /// x0, y0, x1, y1.
-    Box([f64; 4]),
-}
-
-impl AnchorFound {
-    /// The product's yardstick: the wheelbase, or the box's width.
-    fn length(&self) -> f64 {
-        match self {
-            Self::Wheels(p) => (p.right.cx - p.left.cx).hypot(p.right.cy - p.left.cy),
-            Self::Box(b) => b[2] - b[0],
-        }
-    }
-}
-
-fn round3(v: f64) -> f64 {
-    (v * 1000.0).round() / 1000.0
-}
-
-/// Both wheels grown to their tyres ([`tyre_radii`]). A car's two tyres
-/// are one size (perspective changes that by a few per cent), so the pair
-/// is the largest candidate of each within [`TYRE_RATIO`] of the other;
-/// where no such pair exists, each wheel's own largest.
-fn tyres_of(edges: &Edges, a: Circle, b: Circle) -> (Circle, Circle) {
-    let (ra, rb) = (tyre_radii(edges, a), tyre_radii(edges, b));
-    let (pa, pb) = ra
-        .iter()
-        .flat_map(|&x| rb.iter().map(move |&y| (x, y)))
-        .filter(|&(x, y)| x.max(y) as f64 <= TYRE_RATIO * x.min(y) as f64)
-        .max_by_key(|&(x, y)| (x + y, x))
-        .unwrap_or((ra[0], rb[0]));
-    let grown = |c: Circle, rho: usize| {
-        hough::refine(
-            edges,
-            Circle {
-                r: rho as f64 + 0.5,
-                ..c
-            },
-        )
-    };
-    (grown(a, pa), grown(b, pb))
-}
-
-/// Largest over smallest tyre radius of one car: a side view shows both at
-/// one size, a view 15° off (the orchard photo) about 10 % apart.
-const TYRE_RATIO: f64 = 1.1;
-
-/// A rim and its tyre are concentric circles, and the arch above them
-/// another; the template means the tyre. The tyre's lower half is always
-/// seen against the ground or background, the arch never has one: the
-/// candidates are the radii around the centre whose lower-half edge
-/// support is a peak over ±3 px and at least a third of the best there,
-/// largest first (the Hough radius where none is).
-fn tyre_radii(edges: &Edges, c: Circle) -> Vec<usize> {
-    let r_max = 2.1 * c.r;
-    let bins = r_max.ceil() as usize + 2;
-    let mut count = vec![0.0f64; bins];
-    let (x0, x1) = (
-        (c.cx - r_max).max(0.0) as usize,
-        ((c.cx + r_max) as usize).min(edges.width),
-    );
-    let (y0, y1) = (
-        c.cy.max(0.0) as usize,
-        ((c.cy + r_max) as usize).min(edges.height),
-    );
-    for y in y0..y1 {
-        for x in x0..x1 {
-            let i = y * edges.width + x;
-            if !edges.edge[i] {
-                continue;
-            }
-            let (dx, dy) = (x as f64 + 0.5 - c.cx, y as f64 + 0.5 - c.cy);
-            let d = dx.hypot(dy);
-            if d < 0.8 * c.r || d >= r_max || dy < 0.3 * d {
-                continue;
-            }
-            let [cs, sn] = edges.direction[i].map(f64::from);
-            if ((dx * cs + dy * sn) / d).abs() > 0.8 {
-                count[d as usize] += 1.0;
-            }
-        }
-    }
-    // Lower sector: |angle from straight down| < acos(0.3) ≈ 72.5°.
-    let arc = 2.0 * 0.3f64.acos();
-    let support = |rho: usize| -> f64 {
-        // ±2 px: drawn tyres are often slightly elliptical.
-        let s: f64 = count[rho.saturating_sub(2)..(rho + 3).min(bins)]
-            .iter()
-            .sum();
-        s / (arc * rho.max(1) as f64)
-    };
-    let lo = (0.95 * c.r) as usize;
-    let hi = (r_max as usize).min(bins - 2);
-    let best = (lo..hi).map(support).fold(0.0, f64::max);
-    let mut radii: Vec<usize> = (lo..hi)
-        .rev()
-        .filter(|&rho| {
-            let v = support(rho);
-            // A peak over ±3 px: texture in the lower half (grass)
-            // ripples the profile from pixel to pixel, a tyre's edge
-            // stands out. With the pair rule of `tyres_of`, ±1 px took
-            // the orchard photo's rear tyre at 96 px for 82, ±2 to ±4 px
-            // all give 87 (without the rule: 101) — trials with the window
-            // changed; `RESTYLE_DETECT_TRACE=1` prints the candidates.
-            v >= (0.3 * best).max(0.25)
-                && (1..=3).all(|k| v >= support(rho + k) && v >= support(rho.saturating_sub(k)))
-        })
-        .collect();
-    if radii.is_empty() {
-        radii.push(c.r as usize);
-    }
-    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
-        eprintln!(
-            "tyre_radii r={:.1} best={best:.2} candidates={radii:?} profile={:?}",
-            c.r,
-            (lo..hi)
-                .step_by(3)
-                .map(|r| (r, (support(r) * 100.0).round()))
-                .collect::<Vec<_>>()
-        );
-    }
-    radii
-}
-
 /// Keep the pieces at least `min_length` long.
 fn drop_short(pieces: &mut Vec<Piece>, min_length: f64) {
     pieces.retain(|p| p.length() >= min_length);
 }
 
-/// Mean position of the highest edge points above and around the wheels
-/// (wheel anchors only).
-fn top_edges(index: &PointIndex, anchor: &AnchorFound) -> Option<[f64; 2]> {
-    let AnchorFound::Wheels(p) = anchor else {
-        return None;
-    };
-    let wb = p.right.cx - p.left.cx;
-    let (x0, x1) = (p.left.cx - 0.5 * wb, p.right.cx + 0.5 * wb);
-    let mut ys: Vec<[f64; 2]> = index
-        .points
-        .iter()
-        .map(|e| e.pos)
-        .filter(|q| q[0] > x0 && q[0] < x1 && q[1] < p.left.cy.min(p.right.cy))
-        .collect();
-    if ys.len() < 50 {
-        return None;
-    }
-    ys.sort_by(|a, b| a[1].total_cmp(&b[1]));
-    let top = &ys[..(ys.len() / 30).max(10)];
-    let n = top.len() as f64;
-    Some([
-        top.iter().map(|q| q[0]).sum::<f64>() / n,
-        top.iter().map(|q| q[1]).sum::<f64>() / n,
-    ])
-}
-
-/// Bounding box of what differs from the background (the median colour
-/// of the image border), ignoring rows and columns with only specks.
-fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
-    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
-    let mut border: Vec<[f32; 3]> = Vec::new();
-    for x in 0..w {
-        border.push(rgb.get_pixel(x as u32, 0).0);
-        border.push(rgb.get_pixel(x as u32, h as u32 - 1).0);
-    }
-    for y in 0..h {
-        border.push(rgb.get_pixel(0, y as u32).0);
-        border.push(rgb.get_pixel(w as u32 - 1, y as u32).0);
-    }
-    let mut bg = [0.0f32; 3];
-    for (c, v) in bg.iter_mut().enumerate() {
-        let mut ch: Vec<f32> = border.iter().map(|p| p[c]).collect();
-        ch.sort_by(f32::total_cmp);
-        *v = ch[ch.len() / 2];
-    }
-    let mut rows = vec![0usize; h];
-    let mut cols = vec![0usize; w];
-    for (x, y, p) in rgb.enumerate_pixels() {
-        let d: f32 = (0..3).map(|c| (p.0[c] - bg[c]).abs()).sum();
-        if d > 0.15 {
-            rows[y as usize] += 1;
-            cols[x as usize] += 1;
-        }
-    }
-    let span = |v: &[usize], other: usize| {
-        let min = (other / 100).max(2);
-        let first = v.iter().position(|&n| n >= min)?;
-        let last = v.iter().rposition(|&n| n >= min)?;
-        (last > first + 4).then_some((first as f64, last as f64 + 1.0))
-    };
-    let (x0, x1) = span(&cols, h)?;
-    let (y0, y1) = span(&rows, w)?;
-    Some([x0, y0, x1, y1])
-}
-
-/// The frame with the template's upper part — everything above `pivot`
-/// in frame y — stretched in height and leaned so that the template's
-/// points come closest to the edges (chamfer distance). Below the pivot
-/// (wheel arches, rocker, the bumpers' feet) the template stays as the
-/// wheels placed it: a car's arches are round whatever its height.
-/// Stretching them with the cabin, as the whole-template search before
-/// did, made a tall drawing's arches pull the search towards a low roof:
-/// on the cartoon sketch, padded by 4 % or recompressed, the roof was
-/// placed on the window sill (docs/benchmarks.md).
-fn stretch(frame: Frame, pivot: f64, samples: &[[f64; 2]], distances: &DistanceMap) -> Frame {
-    let far = (0.05 * frame.scale()) as f32;
-    let with = |height: f64, lean: f64| Frame {
-        pivot,
-        height,
-        lean,
-        ..frame
-    };
-    let cost = |f: &Frame| -> f32 {
-        samples
-            .iter()
-            .map(|&p| {
-                let d = distances.at(f.apply(p), far);
-                d * d
-            })
-            .sum()
-    };
-    let mut best = (cost(&frame), frame);
-    // Upper part 0.45 to 2.5 times the template's height: at 0.45 the
-    // template's roof is at a convertible's windscreen top; lower, a load
-    // bed or bonnet line could pass for the roof.
-    let heights = || (0..=41).map(|k| 0.45 + 0.05 * k as f64);
-    let leans = || (-5..=5).map(|k| 0.05 * k as f64);
-    for h in heights() {
-        for s in leans() {
-            let f = with(h, s);
-            let c = cost(&f);
-            if c < best.0 {
-                best = (c, f);
-            }
-        }
-    }
-    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
-        let row: Vec<String> = heights()
-            .map(|h| {
-                let m = leans()
-                    .map(|s| cost(&with(h, s)))
-                    .fold(f32::INFINITY, f32::min);
-                format!("{h:.2}:{:.0}", m / 1000.0)
-            })
-            .collect();
-        eprintln!(
-            "stretch u={:?}: height {:.2} lean {:.2}; cost/1000 by height {}",
-            frame.u.map(f64::round),
-            best.1.height,
-            best.1.lean,
-            row.join(" ")
-        );
-    }
-    best.1
-}
-
-/// Height of a wheel arch's top above the wheel centre, in tyre radii:
-/// the template below it is not stretched ([`stretch`]).
-const ARCH_TOP: f64 = 1.25;
-
-/// Place the template by `frame`, register it, and trace every curve.
-fn place(
-    template: &Template,
-    frame: Frame,
-    side: &'static str,
-    anchor: &AnchorFound,
-    index: &PointIndex,
-    sparse: &[EdgePoint],
-    distances: &DistanceMap,
-) -> Fit {
-    let mut frame = frame;
-    let scale = frame.scale();
-    let mut samples: Vec<[f64; 2]> = Vec::new();
-    let mut dirs: Vec<[f64; 2]> = Vec::new();
-    for c in &template.curves {
-        let chain = c.chain();
-        for s in chain.sample_by_arc_step(0.03) {
-            let d = chain.derivative(s.param);
-            samples.push([s.point.x, s.point.y]);
-            dirs.push([d.x, d.y]);
-        }
-    }
-    if let (AnchorFound::Wheels(_), Anchor::Wheels { radius, .. }) = (anchor, &template.anchor) {
-        // The wheels fix position, size and tilt; products still differ
-        // in height and lean above their arches (a sketch's tall cabin, a
-        // low sports car). Search those two by chamfer distance before the
-        // non-rigid step.
-        let pivot = -ARCH_TOP * radius;
-        frame = stretch(frame, pivot, &samples, distances);
-    }
-    let mut y0: Vec<[f64; 2]> = samples.iter().map(|&p| frame.apply(p)).collect();
-    let mut anchors = Vec::new();
-    if let (AnchorFound::Wheels(_), Anchor::Wheels { front, rear, .. }) = (anchor, &template.anchor)
-    {
-        for k in [front, rear] {
-            let p = template.keypoint(k).expect("checked when read");
-            let q = frame.apply([p.x, p.y]);
-            anchors.push((y0.len(), q));
-            y0.push(q);
-        }
-    }
-    let params = CpdParams {
-        // Chosen on the evaluation set (docs/benchmarks.md): after the
-        // height/lean search the shape is close, so the motion is kept
-        // stiff (λ) and local (σ₀); with the tangent weighting below, a
-        // line is not pulled onto a strong edge that crosses it.
-        beta: 0.3 * scale,
-        lambda: 20.0,
-        outliers: 0.6,
-        sigma0: 0.03 * scale,
-        iterations: 30,
-    };
-    // Template tangents through the frame's linear part; anchors get none.
-    let unit = |a: [f64; 2]| {
-        let n = a[0].hypot(a[1]);
-        if n > 1e-12 {
-            [a[0] / n, a[1] / n]
-        } else {
-            [0.0, 0.0]
-        }
-    };
-    let mut ty: Vec<[f64; 2]> = samples
-        .iter()
-        .zip(&dirs)
-        .map(|(&p, &d)| unit(frame.direction(p, d)))
-        .collect();
-    ty.resize(y0.len(), [0.0, 0.0]);
-    let xs: Vec<[f64; 2]> = sparse.iter().map(|e| e.pos).collect();
-    let tx: Vec<[f64; 2]> = sparse.iter().map(|e| e.tangent).collect();
-    let deformation = register::cpd(
-        &y0,
-        &xs,
-        &anchors,
-        &params,
-        Some(register::Tangents {
-            template: &ty,
-            image: &tx,
-        }),
-    );
-    let mut traced = Vec::new();
-    let (mut total, mut covered) = (0.0, 0.0);
-    for (ci, c) in template.curves.iter().enumerate() {
-        let chain = c.chain();
-        let poly: Vec<[f64; 2]> = chain
-            .sample_by_arc_step(0.004)
-            .iter()
-            .map(|s| deformation.apply(frame.apply([s.point.x, s.point.y])))
-            .collect();
-        let band = c.constraints.search * scale;
-        let t = select::trace(index, &poly, band, frame.axis(c.constraints.orientation));
-        total += t.points.len() as f64;
-        covered += t.points.len() as f64 * t.coverage;
-        traced.push((ci, t));
-    }
-    Fit {
-        frame,
-        deformation,
-        traced,
-        score: if total > 0.0 { covered / total } else { 0.0 },
-        front_is: side,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tuning::ARCH_TOP;
+    use crate::tyres::tyre_radii;
     use restyle_sdk::{BezierChain, ColorLayout, Pixels, Point};
 
     #[test]

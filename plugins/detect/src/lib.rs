@@ -30,16 +30,24 @@
 //! template, in parallel — and [`debug`] draws one image per stage;
 //! [`DetectPlugin`] is the exported plugin.
 
+pub mod anchor;
+pub mod assemble;
 pub mod chains;
 pub mod debug;
 pub mod detect;
 pub mod edges;
 pub mod fit;
+pub mod frame;
+pub mod height;
 pub mod hough;
+pub mod place;
 pub mod quadric;
 pub mod raster;
 pub mod register;
 pub mod select;
+pub mod silhouette;
+pub mod tuning;
+pub mod tyres;
 
 use restyle_sdk::template::Template;
 use restyle_sdk::{Document, Error, FilterDescriptor, Host, ParamSpec, Params, Plugin};

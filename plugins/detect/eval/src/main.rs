@@ -159,8 +159,8 @@ fn main() {
         synth_command(&args[1..]);
         return;
     }
-    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--only TEXT]\n       detect-eval synth DIR [--count N] [--seed S]";
-    let valued = ["--debug", "--template", "--only"];
+    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--only TEXT] [--group KIND|CONDITION]\n       detect-eval synth DIR [--count N] [--seed S]";
+    let valued = ["--debug", "--template", "--only", "--group"];
     let mut dirs: Vec<PathBuf> = Vec::new();
     let mut k = 0;
     while k < args.len() {
@@ -195,6 +195,8 @@ fn main() {
     // Only the images whose file name contains this (the summaries then
     // cover those alone).
     let only = flag("--only");
+    // Only the pictures of this body kind or report group (synthetic sets).
+    let group = flag("--group");
     let template_id = flag("--template").unwrap_or_else(|| restyle_detect::DEFAULT_TEMPLATE.into());
     let templates = match load_templates(&template_id) {
         Ok((t, notes)) => {
@@ -234,8 +236,16 @@ fn main() {
             .as_object()
             .into_iter()
             .flatten()
-            .filter(|(name, _)| {
-                !name.starts_with('_') && only.as_ref().is_none_or(|o| name.contains(o.as_str()))
+            .filter(|(name, truth)| {
+                !name.starts_with('_')
+                    && only.as_ref().is_none_or(|o| name.contains(o.as_str()))
+                    && group.as_ref().is_none_or(|g| {
+                        let s = &truth["synth"];
+                        s["kind"].as_str() == Some(g.as_str())
+                            || s["groups"]
+                                .as_array()
+                                .is_some_and(|v| v.iter().any(|x| x.as_str() == Some(g.as_str())))
+                    })
             })
             .collect();
         let total = entries.len();

@@ -1,0 +1,69 @@
+//! Every tuned constant of detection in one place, each with where it
+//! came from and how the benchmark moves with it. The benchmark is the
+//! real set and the synthetic set together:
+//! `detect-eval ../shared/data target/synth` after
+//! `detect-eval synth target/synth --count 300 --seed 1`
+//! (docs/benchmarks.md, "Detection on pictures it was not tuned on").
+//! Constants whose comment names only the real set were chosen before the
+//! synthetic set existed; their sensitivity over it is still to measure
+//! (issue 14).
+
+/// ε of the log-brightness edges used first on a dark picture.
+pub const LOG_EPSILON: f32 = 0.1;
+
+/// Mean brightness (0..1) below which a picture counts as dark.
+pub const DARK: f32 = 0.3;
+
+/// On log-brightness edges, merged pieces shorter than this fraction of
+/// the anchor's length (the wheelbase) are left out of registration and
+/// selection. Those edges amplify texture — foliage, grass — into short
+/// pieces everywhere, which pulled the template into the trees of the
+/// orchard photo; body lines run for a good part of the wheelbase.
+/// Chosen on that one photo, and the line means over the evaluation set
+/// swing with it (docs/benchmarks.md: with linking, 0.06–0.20 gave roof
+/// means of 1.05–1.76 % of length); plain edges keep every piece, since a
+/// sketch's strokes are short.
+pub const TEXTURE_PIECE: f64 = 0.1;
+
+/// Pieces of different chains whose ends are at most this far apart (px at
+/// the working width) may be linked into one ([`quadric::link`]).
+pub const LINK_GAP: f64 = 6.0;
+/// … if they continue each other's direction within this angle (radians,
+/// about 30°). On the evaluation set (docs/benchmarks.md) gaps of 4–10 px
+/// and angles of 0.5–0.7 rad gave about the same lines; 0.3 rad linked too
+/// little to mend the orchard photo's roof.
+pub const LINK_TURN: f64 = 0.5;
+
+/// A template curve with less of its length on image edges than this is
+/// reported as not found instead of returned.
+pub const MIN_CURVE_COVERAGE: f64 = 0.2;
+
+/// How far (× the curve's chord) a found curve's end may move onto the key
+/// point it shares with other found curves ([`snap_joints`]), so ends
+/// fitted a few per cent of a line apart meet while a curve that ends
+/// somewhere else (a rocker stopping short of its arch) is not dragged.
+/// Chosen over the six car images of ../shared/data (`detect-eval`, a
+/// temporary switch): at 0 / 0.05 / 0.1 / 0.2, 6 / 22 / 29 / 35 pairs of
+/// curve ends meet, roof mean 1.19 / 1.14 / 1.28 / 1.32 % of length,
+/// rocker 1.00 / 1.04 / 1.04 / 1.04 %, belt 0.89 % throughout; key points
+/// unchanged (they are the ends' mean already).
+pub const JOINT_SNAP: f64 = 0.05;
+
+/// Largest over smallest tyre radius of one car: a side view shows both at
+/// one size, a view 15° off (the orchard photo) about 10 % apart.
+pub(crate) const TYRE_RATIO: f64 = 1.1;
+
+/// Height of a wheel arch's top above the wheel centre, in tyre radii:
+/// the template below it is not stretched ([`stretch`]).
+pub(crate) const ARCH_TOP: f64 = 1.25;
+
+/// Edge blur per enlargement factor for pictures smaller than the working
+/// width (`detect::upscaled_edges`): the fine scale's σ is at least this
+/// × the factor, the coarse one twice that. On the 68 synthetic pictures
+/// under 400 px (seed 1; `detect-eval target/synth --group small`, with a
+/// temporary switch) 0 / 0.3 / 0.5 / 0.7 found both wheels within the
+/// targets on 25 / 41 / 38 / 31 %, roof within 1.5 % on 28 / 47 / 36 /
+/// 50 %, belt 21 / 40 / 47 / 43 %, rocker 26 / 38 / 48 / 45 %, key-point
+/// median 5.9 / 5.6 / 11.7 / 12.3 % of the length; the real set's
+/// summary was the same at 0, 0.3 and 0.5 (its cut-outs are 200–256 px).
+pub const UPSCALE_BLUR: f32 = 0.3;
