@@ -159,7 +159,7 @@ fn main() {
         synth_command(&args[1..]);
         return;
     }
-    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--only TEXT] [--group KIND|CONDITION]\n       detect-eval synth DIR [--count N] [--seed S]";
+    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--only TEXT] [--group KIND|CONDITION]\n       detect-eval synth DIR [--count N] [--seed S] [--max-width PX]";
     let valued = ["--debug", "--template", "--only", "--group"];
     let mut dirs: Vec<PathBuf> = Vec::new();
     let mut k = 0;
@@ -434,7 +434,7 @@ fn stability(
 
 /// `detect-eval synth DIR [--count N] [--seed S]`.
 fn synth_command(args: &[String]) {
-    let usage = "usage: detect-eval synth DIR [--count N (300)] [--seed S (1)]";
+    let usage = "usage: detect-eval synth DIR [--count N (300)] [--seed S (1)] [--max-width PX]";
     let Some(dir) = args.first().filter(|a| !a.starts_with("--")) else {
         eprintln!("{usage}");
         std::process::exit(2);
@@ -452,7 +452,8 @@ fn synth_command(args: &[String]) {
         }
     };
     let (count, seed) = (number("--count", 300) as usize, number("--seed", 1));
-    match synth::generate(Path::new(dir), count, seed) {
+    let max_width = number("--max-width", u32::MAX as u64).min(u32::MAX as u64) as u32;
+    match synth::generate(Path::new(dir), count, seed, max_width) {
         Ok(n) => eprintln!("synth: {n} scenes of seed {seed} in {dir}"),
         Err(e) => {
             eprintln!("detect-eval synth: {e}");

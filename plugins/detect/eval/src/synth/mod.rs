@@ -68,6 +68,12 @@ fn pick_kind(rng: &mut Rng) -> &'static str {
 
 /// Scene `index` of `seed`.
 pub fn scene(seed: u64, index: usize) -> Made {
+    scene_at_most(seed, index, u32::MAX)
+}
+
+/// Scene `index` of `seed` drawn at most `max_width` wide (everything
+/// else as in the full-size scene): quick sets for tests and trials.
+pub fn scene_at_most(seed: u64, index: usize, max_width: u32) -> Made {
     let mut rng = Rng::new(seed.wrapping_mul(1_000_003).wrapping_add(index as u64));
     let kind = pick_kind(&mut rng);
     let body: Body = body::make(kind, &mut rng);
@@ -94,7 +100,9 @@ pub fn scene(seed: u64, index: usize) -> Made {
         3 => rng.range(2000f64.ln(), 4000f64.ln()).exp(),
         _ => rng.range(400f64.ln(), 2000f64.ln()).exp(),
     }
-    .round() as u32;
+    .round()
+    .min(max_width as f64)
+    .max(16.0) as u32;
     let yaw = if rng.chance(0.6) {
         0.0
     } else {
@@ -369,7 +377,7 @@ fn write(dir: &Path, made: &Made) -> Result<(), String> {
 /// Make scenes `0..count` of `seed` into `dir` (created; an existing
 /// `ground_truth.json` there must be one `synth` wrote, so a real data
 /// set is never overwritten). Returns the number written.
-pub fn generate(dir: &Path, count: usize, seed: u64) -> Result<usize, String> {
+pub fn generate(dir: &Path, count: usize, seed: u64, max_width: u32) -> Result<usize, String> {
     let gt_path = dir.join("ground_truth.json");
     if let Ok(text) = std::fs::read_to_string(&gt_path) {
         let made_here = serde_json::from_str::<Value>(&text)
@@ -387,7 +395,7 @@ pub fn generate(dir: &Path, count: usize, seed: u64) -> Result<usize, String> {
     let made: Vec<Result<(String, Value), String>> = (0..count)
         .into_par_iter()
         .map(|k| {
-            let m = scene(seed, k);
+            let m = scene_at_most(seed, k, max_width);
             write(dir, &m)?;
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if n % 50 == 0 || n == count {
@@ -415,4 +423,193 @@ pub fn generate(dir: &Path, count: usize, seed: u64) -> Result<usize, String> {
         .and_then(|()| std::fs::rename(&tmp, &gt_path))
         .map_err(|e| format!("{}: {e}", gt_path.display()))?;
     Ok(count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn alpha(m: &Made, p: [f64; 2]) -> Option<u8> {
+        let (x, y) = (p[0].floor(), p[1].floor());
+        (x >= 0.0 && y >= 0.0 && (x as u32) < m.image.width() && (y as u32) < m.image.height())
+            .then(|| m.image.get_pixel(x as u32, y as u32).0[3])
+    }
+
+    fn pts(v: &Value) -> Vec<[f64; 2]> {
+        v.as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|p| Some([p[0].as_f64()?, p[1].as_f64()?]))
+            .collect()
+    }
+
+    /// The truth is checked against the drawing itself: on cut-outs the
+    /// alpha channel is the silhouette, so just above the silhouette's
+    /// top and the roof line is background and just below is body; the
+    /// wheel centres are opaque and the ground under the tyres is not.
+    #[test]
+    fn ground_truth_matches_the_drawing() {
+        let mut checked = 0;
+        for k in 0..120 {
+            let m = scene_at_most(11, k, 500);
+            let t = &m.truth;
+            // Filled cut-outs (a line drawing's alpha is its strokes).
+            if !m.alpha
+                || t["eval"] != "full"
+                || t["synth"]["style"] == "lines"
+                || !t["synth"]["conditions"].as_array().unwrap().is_empty()
+            {
+                continue;
+            }
+            checked += 1;
+            let d = (0.012 * m.image.width() as f64).max(2.5);
+            for line in ["silhouette_top", "roof_line"] {
+                let poly = pts(&t["polylines"][line]);
+                assert!(poly.len() >= 2, "{}: {line}", m.name);
+                // The middle part (the ends are corners), where the line
+                // runs more across than up: above a vertical stretch (a
+                // cab back) is the line itself.
+                let inner: Vec<[f64; 2]> = (poly.len() / 5..poly.len() * 4 / 5)
+                    .filter(|&i| {
+                        let (a, b) = (poly[i.saturating_sub(1)], poly[(i + 1).min(poly.len() - 1)]);
+                        (b[1] - a[1]).abs() < 0.5 * (b[0] - a[0]).abs()
+                    })
+                    .map(|i| poly[i])
+                    .collect();
+                // Outside the picture counts as background (a tight crop).
+                let above = inner
+                    .iter()
+                    .filter(|p| alpha(&m, [p[0], p[1] - d]).is_none_or(|a| a == 0))
+                    .count();
+                let below = inner
+                    .iter()
+                    .filter(|p| alpha(&m, [p[0], p[1] + d]).is_some_and(|a| a > 200))
+                    .count();
+                assert!(
+                    above * 10 >= inner.len() * 9,
+                    "{}: {line} above {above}/{}",
+                    m.name,
+                    inner.len()
+                );
+                assert!(
+                    below * 10 >= inner.len() * 9,
+                    "{}: {line} below {below}/{}",
+                    m.name,
+                    inner.len()
+                );
+            }
+            for w in t["wheels"].as_array().unwrap() {
+                let (cx, cy, r) = (
+                    w["cx"].as_f64().unwrap(),
+                    w["cy"].as_f64().unwrap(),
+                    w["r_tire"].as_f64().unwrap(),
+                );
+                assert_eq!(alpha(&m, [cx, cy]), Some(255), "{}: wheel centre", m.name);
+                assert!(
+                    alpha(&m, [cx, cy + r + d]).is_none_or(|a| a < 40),
+                    "{}: under the tyre",
+                    m.name
+                );
+                assert!(
+                    alpha(&m, [cx, cy + r - d]).is_some_and(|a| a > 200),
+                    "{}: tyre bottom",
+                    m.name
+                );
+            }
+            let rocker = pts(&t["polylines"]["rocker_line"]);
+            let mid = [
+                (rocker[0][0] + rocker[1][0]) / 2.0,
+                (rocker[0][1] + rocker[1][1]) / 2.0,
+            ];
+            assert!(
+                alpha(&m, [mid[0], mid[1] + d]).is_some_and(|a| a < 40),
+                "{}: under the rocker",
+                m.name
+            );
+            assert!(
+                alpha(&m, [mid[0], mid[1] - d]).is_some_and(|a| a > 200),
+                "{}: above the rocker",
+                m.name
+            );
+        }
+        assert!(
+            checked >= 5,
+            "only {checked} clean cut-outs among 120 scenes"
+        );
+    }
+
+    #[test]
+    fn a_scene_depends_on_its_seed_and_index_alone() {
+        let (a, b) = (scene_at_most(5, 3, 300), scene_at_most(5, 3, 300));
+        assert_eq!(a.name, b.name);
+        assert_eq!(a.image.as_raw(), b.image.as_raw());
+        assert_eq!(a.truth, b.truth);
+        assert_ne!(scene_at_most(6, 3, 300).truth, a.truth);
+    }
+
+    #[test]
+    fn the_set_covers_the_kinds_and_conditions_it_promises() {
+        let mut kinds = std::collections::BTreeSet::new();
+        let mut groups = std::collections::BTreeSet::new();
+        let mut widths = Vec::new();
+        for k in 0..300 {
+            // Drawn 40 px wide: kinds and conditions do not depend on
+            // the width (the size groups do, and are not checked here).
+            let m = scene_at_most(1, k, 40);
+            kinds.insert(m.truth["synth"]["kind"].as_str().unwrap().to_owned());
+            for g in m.truth["synth"]["groups"].as_array().unwrap() {
+                groups.insert(g.as_str().unwrap().to_owned());
+            }
+            widths.push(m.truth["size"][0].as_u64().unwrap());
+        }
+        for k in [
+            "hatchback",
+            "sedan",
+            "estate",
+            "suv",
+            "pickup",
+            "van",
+            "bus",
+            "lorry",
+            "fire-truck",
+            "sports",
+            "cartoon",
+            "motorcycle",
+            "non-vehicle",
+        ] {
+            assert!(kinds.contains(k), "no {k} among 300 scenes");
+        }
+        for g in [
+            "small",
+            "gamma",
+            "tone-map",
+            "low-light",
+            "noise",
+            "blur",
+            "jpeg",
+            "occluded",
+            "off-side",
+            "cut-out",
+            "cluttered",
+            "drawing",
+        ] {
+            assert!(groups.contains(g), "no {g} among 300 scenes");
+        }
+    }
+
+    #[test]
+    fn a_real_data_set_is_never_overwritten() {
+        let dir = std::env::temp_dir().join(format!("restyle-synth-guard-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let gt = dir.join("ground_truth.json");
+        std::fs::write(&gt, "{\"car.png\": {}}").unwrap();
+        let err = generate(&dir, 2, 1, 64).unwrap_err();
+        assert!(err.contains("not written by `detect-eval synth`"), "{err}");
+        assert_eq!(std::fs::read_to_string(&gt).unwrap(), "{\"car.png\": {}}");
+        std::fs::remove_file(&gt).unwrap();
+        assert_eq!(generate(&dir, 2, 1, 64), Ok(2));
+        // Its own output may be made again.
+        assert_eq!(generate(&dir, 2, 1, 64), Ok(2));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
