@@ -121,8 +121,10 @@ fn paint_rgb(c: [u8; 3]) -> Paint<'static> {
 }
 
 fn vertical(y0: f64, y1: f64, stops: &[(f32, [u8; 3])]) -> Paint<'static> {
-    let mut p = Paint::default();
-    p.anti_alias = true;
+    let mut p = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
     let stops: Vec<GradientStop> = stops
         .iter()
         .map(|(t, c)| GradientStop::new(*t, Color::from_rgba8(c[0], c[1], c[2], 255)))

@@ -66,12 +66,7 @@ fn pick_kind(rng: &mut Rng) -> &'static str {
     "sedan"
 }
 
-/// Scene `index` of `seed`.
-pub fn scene(seed: u64, index: usize) -> Made {
-    scene_at_most(seed, index, u32::MAX)
-}
-
-/// Scene `index` of `seed` drawn at most `max_width` wide (everything
+/// Scene `index` of `seed`, drawn at most `max_width` wide (everything
 /// else as in the full-size scene): quick sets for tests and trials.
 pub fn scene_at_most(seed: u64, index: usize, max_width: u32) -> Made {
     let mut rng = Rng::new(seed.wrapping_mul(1_000_003).wrapping_add(index as u64));
