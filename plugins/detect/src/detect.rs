@@ -229,7 +229,7 @@ fn upscaled_edges(p: &EdgeParams, scale: f64) -> EdgeParams {
     let enlarge = (1.0 / scale) as f32;
     let k = crate::tuning::UPSCALE_BLUR;
     let mut out = p.clone();
-    if enlarge > 1.0 && k > 0.0 {
+    if enlarge > 1.0 {
         out.sigmas = [
             p.sigmas[0].max(k * enlarge),
             p.sigmas[1].max(2.0 * k * enlarge),

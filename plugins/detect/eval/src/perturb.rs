@@ -80,12 +80,7 @@ fn keep_kind(orig: &DynamicImage, rgba: RgbaImage) -> DynamicImage {
 
 /// A repeatable standard normal sample for index `k` (hash, Box–Muller).
 fn normal(k: usize) -> f64 {
-    let hash = |x: u64| {
-        let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    };
+    let hash = crate::synth::rng::splitmix;
     let u1 = ((hash(2 * k as u64) >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
     let u2 = ((hash(2 * k as u64 + 1) >> 11) as f64) / (1u64 << 53) as f64;
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()

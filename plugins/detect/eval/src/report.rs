@@ -283,18 +283,17 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
             fmt(auc(&ranked)),
             fmt(auc(&with_neg)),
         );
-        let near: Vec<f64> = of
+        let mut near: Vec<f64> = of
             .iter()
             .filter(|r| (1000.0..=2200.0).contains(&r.width))
             .map(|r| r.ms)
             .collect();
-        let mut sorted = near.clone();
-        sorted.sort_by(f64::total_cmp);
+        near.sort_by(f64::total_cmp);
         println!(
             "{set}: time on pictures 1000–2200 px wide: median {} ms, max {} ms over {} (target < 1000 ms at 1500 px)",
-            fmt(median(near)),
-            fmt(sorted.last().copied()),
-            sorted.len()
+            fmt(near.get(near.len() / 2).copied()),
+            fmt(near.last().copied()),
+            near.len()
         );
         let swapped: Vec<&str> = of
             .iter()

@@ -375,11 +375,11 @@ fn build_car(kind: &'static str, c: &Car, rng: &mut Rng) -> Body {
     );
     let top = join(&[
         nose,
-        nose_up.clone(),
-        hood.clone(),
-        wind.clone(),
+        nose_up,
+        hood,
+        wind,
         roof.clone(),
-        rear_part.clone(),
+        rear_part,
         tail_down,
         tail_foot,
     ]);
@@ -491,7 +491,6 @@ fn build_car(kind: &'static str, c: &Car, rng: &mut Rng) -> Body {
         ("arch_top_front", [0.0, -c.arch]),
         ("arch_top_rear", [1.0, -c.arch]),
     ];
-    let _ = (hood, wind, rear_part, nose_up);
     Body {
         shapes,
         ground: c.r,

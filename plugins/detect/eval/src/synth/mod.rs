@@ -342,31 +342,30 @@ fn truth_of(body: &Body, view: &View, (w, h): (u32, u32), info: &SceneInfo<'_>) 
     })
 }
 
-/// Write one picture next to its final name and rename it into place.
+/// Write one picture atomically (the host's temp-and-rename writer).
 fn write(dir: &Path, made: &Made) -> Result<(), String> {
     let path = dir.join(&made.name);
-    let tmp = dir.join(format!(".{}.tmp", made.name));
-    let result = (|| -> Result<(), image::ImageError> {
-        let file = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        if let Some(q) = made.jpeg {
-            let rgb = image::DynamicImage::ImageRgba8(made.image.clone()).to_rgb8();
-            image::codecs::jpeg::JpegEncoder::new_with_quality(file, q).encode_image(&rgb)?;
-        } else if made.alpha {
-            made.image
-                .write_with_encoder(image::codecs::png::PngEncoder::new(file))?;
-        } else {
-            let rgb = image::DynamicImage::ImageRgba8(made.image.clone()).to_rgb8();
-            rgb.write_with_encoder(image::codecs::png::PngEncoder::new(file))?;
-        }
-        Ok(())
-    })();
-    result
-        .map_err(|e| e.to_string())
-        .and_then(|()| std::fs::rename(&tmp, &path).map_err(|e| e.to_string()))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            format!("{}: {e}", path.display())
-        })
+    let mut bytes = Vec::new();
+    let encoded = if let Some(q) = made.jpeg {
+        let rgb = image::DynamicImage::ImageRgba8(made.image.clone()).to_rgb8();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, q).encode_image(&rgb)
+    } else if made.alpha {
+        made.image
+            .write_with_encoder(image::codecs::png::PngEncoder::new(&mut bytes))
+    } else {
+        let rgb = image::DynamicImage::ImageRgba8(made.image.clone()).to_rgb8();
+        rgb.write_with_encoder(image::codecs::png::PngEncoder::new(&mut bytes))
+    };
+    encoded.map_err(|e| format!("{}: {e}", path.display()))?;
+    write_bytes(&path, &bytes)
+}
+
+fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    restyle_host::files::write_atomic(path, |w| {
+        w.write_all(bytes)
+            .map_err(|e| restyle_host::Error::io(path, e))
+    })
+    .map_err(|e| e.to_string())
 }
 
 /// Make scenes `0..count` of `seed` into `dir` (created; an existing
@@ -413,10 +412,7 @@ pub fn generate(dir: &Path, count: usize, seed: u64, max_width: u32) -> Result<u
         gt.insert(name, truth);
     }
     let text = serde_json::to_string_pretty(&Value::Object(gt)).expect("plain JSON");
-    let tmp = dir.join(".ground_truth.json.tmp");
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, &gt_path))
-        .map_err(|e| format!("{}: {e}", gt_path.display()))?;
+    write_bytes(&gt_path, text.as_bytes())?;
     Ok(count)
 }
 
@@ -546,7 +542,6 @@ mod tests {
     fn the_set_covers_the_kinds_and_conditions_it_promises() {
         let mut kinds = std::collections::BTreeSet::new();
         let mut groups = std::collections::BTreeSet::new();
-        let mut widths = Vec::new();
         for k in 0..300 {
             // Drawn 40 px wide: kinds and conditions do not depend on
             // the width (the size groups do, and are not checked here).
@@ -555,7 +550,6 @@ mod tests {
             for g in m.truth["synth"]["groups"].as_array().unwrap() {
                 groups.insert(g.as_str().unwrap().to_owned());
             }
-            widths.push(m.truth["size"][0].as_u64().unwrap());
         }
         for k in [
             "hatchback",
