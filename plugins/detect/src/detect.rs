@@ -355,7 +355,13 @@ fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
     );
     match &template.anchor {
         Anchor::Wheels { radius_range, .. } => {
-            hough::wheel_pair(&shared.cands, (w, h), *radius_range).map(|p| {
+            // The body runs on past both wheels ([`hough::overhangs`]).
+            let body_beyond = |l: &Circle, r: &Circle| {
+                let [a, b] = hough::overhangs(&shared.edges, l, r);
+                a.min(b) as f64 >= crate::tuning::OVERHANG_EDGES * l.r.min(r.r)
+            };
+            let pair = hough::wheel_pair(&shared.cands, (w, h), *radius_range, &body_beyond);
+            pair.map(|p| {
                 let (left, right) = tyres_of(&shared.edges, p.left, p.right);
                 AnchorFound::Wheels(hough::WheelPair { left, right, ..p })
             })
@@ -1086,5 +1092,54 @@ mod tests {
         assert!(d.curves.is_empty());
         assert!(d.confidence < Options::default().min_confidence);
         assert!(!d.warnings.is_empty());
+    }
+
+    /// A capsule lying low in the picture (a rolled mat, a pill): its
+    /// round ends are half circles of a radius and distance a car's tyres
+    /// could have, and nothing lies beyond them.
+    fn capsule() -> Image {
+        let (w, h) = (1200u32, 700u32);
+        let (l, r, cy, rc) = (150.0, 1050.0, 560.0, 90.0);
+        let inside = |x: f64, y: f64| {
+            let cx = x.clamp(l + rc, r - rc);
+            (x - cx).hypot(y - cy) <= rc
+        };
+        let mut px = Vec::with_capacity((w * h * 3) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let c = if inside(x as f64 + 0.5, y as f64 + 0.5) {
+                    [170, 130, 80]
+                } else {
+                    [255, 255, 255]
+                };
+                px.extend_from_slice(&c);
+            }
+        }
+        Image::new(w, h, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+    }
+
+    #[test]
+    fn round_ends_with_nothing_beyond_them_are_not_wheels() {
+        let img = capsule();
+        let work = raster::working(&img);
+        let edges = edges::detect(&work.rgb, &EdgeParams::default());
+        let w = work.rgb.width() as f64;
+        let cands = hough::circles(&edges, 0.02 * w, 0.15 * w, 40);
+        let size = (w, work.rgb.height() as f64);
+        // The ends pass every circle and pair test …
+        let corners = hough::wheel_pair(&cands, size, [0.08, 0.16], &|_, _| true)
+            .expect("the ends look like a wheel pair");
+        // … but the body does not run on past them.
+        assert_eq!(
+            hough::overhangs(&edges, &corners.left, &corners.right),
+            [0, 0]
+        );
+        let t = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let d = detect(&img, &t, &Options::default(), &Host::detached());
+        assert!(d.wheels.is_empty() && d.curves.is_empty(), "{:?}", d.wheels);
+        // A car drawing keeps its wheels: its bumpers lie beyond them.
+        let car = drawing_of(&t);
+        let found = detect(&car, &t, &Options::default(), &Host::detached());
+        assert_eq!(found.wheels.len(), 2);
     }
 }

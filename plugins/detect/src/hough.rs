@@ -129,6 +129,35 @@ fn votes_at(
     found
 }
 
+/// Edge pixels beyond each wheel of a pair, away from the other: in the
+/// box from 1.3 radii outside the wheel's centre to 0.45 wheelbases out,
+/// from 3 radii above the centre to 1 below (left wheel first). A vehicle's
+/// body runs on past its wheels (bumpers, overhangs); the rounded corners
+/// of a box, a sign or a case, which pass every circle test, are the
+/// object's outermost points.
+pub fn overhangs(edges: &Edges, l: &Circle, r: &Circle) -> [usize; 2] {
+    let wb = (r.cx - l.cx).hypot(r.cy - l.cy);
+    let count = |c: &Circle, out: f64| -> usize {
+        let (xa, xb) = (c.cx + out * 1.3 * c.r, c.cx + out * 0.45 * wb);
+        let (x0, x1) = (
+            xa.min(xb).max(0.0) as usize,
+            (xa.max(xb).max(0.0) as usize).min(edges.width),
+        );
+        let (y0, y1) = (
+            (c.cy - 3.0 * c.r).max(0.0) as usize,
+            ((c.cy + c.r).max(0.0) as usize).min(edges.height),
+        );
+        (y0..y1)
+            .map(|y| {
+                (x0..x1)
+                    .filter(|&x| edges.edge[y * edges.width + x])
+                    .count()
+            })
+            .sum()
+    };
+    [count(l, -1.0), count(r, 1.0)]
+}
+
 /// Sharpen a circle: least-squares refit of centre and radius to the edge
 /// pixels within 3 px of it whose gradient points at the centre.
 pub fn refine(edges: &Edges, c: Circle) -> Circle {
@@ -227,11 +256,13 @@ pub struct WheelPair {
 /// height in the lower part of the picture, a wheelbase of at least 30 %
 /// and a radius of at least 3 % of the picture's width, at least 30 % of
 /// each outline on edges, a plausible tyre radius in wheelbases
-/// (`radius_range` is the template's).
+/// (`radius_range` is the template's), and whatever else `accept` asks of
+/// the two (the detector: a body beyond them, [`overhangs`]).
 pub fn wheel_pair(
     cands: &[Circle],
     (width, height): (f64, f64),
     radius_range: [f64; 2],
+    accept: &dyn Fn(&Circle, &Circle) -> bool,
 ) -> Option<WheelPair> {
     let mut best: Option<WheelPair> = None;
     for (i, a) in cands.iter().enumerate() {
@@ -259,6 +290,7 @@ pub fn wheel_pair(
                 // A wheel shows most of its outline; a square corner
                 // draws less than a third of a circle.
                 || l.score.min(r.score) < 0.3
+                || !accept(&l, &r)
             {
                 continue;
             }
@@ -307,7 +339,7 @@ mod tests {
             c(600.0, 100.0, 60.0, 1.0),  // too high up
             c(1000.0, 420.0, 20.0, 1.0), // too small for its partner
         ];
-        let p = wheel_pair(&cands, (1200.0, 600.0), [0.07, 0.16]).unwrap();
+        let p = wheel_pair(&cands, (1200.0, 600.0), [0.07, 0.16], &|_, _| true).unwrap();
         assert_eq!((p.left.cx, p.right.cx), (300.0, 900.0));
     }
 }

@@ -67,3 +67,17 @@ pub(crate) const ARCH_TOP: f64 = 1.25;
 /// median 5.9 / 5.6 / 11.7 / 12.3 % of the length; the real set's
 /// summary was the same at 0, 0.3 and 0.5 (its cut-outs are 200–256 px).
 pub const UPSCALE_BLUR: f32 = 0.3;
+
+/// A wheel pair needs at least this many edge pixels, × the smaller tyre
+/// radius, beyond each wheel ([`crate::hough::overhangs`]): the body's
+/// overhang. Without it the rounded corners of a suitcase and of a warning
+/// sign (openclipart pictures never used for tuning) were taken for wheels
+/// with confidence 0.61 and 0.58. Over the benchmark (real set, synthetic
+/// seed 1, and 14 held-out openclipart vehicles with 2 non-vehicles) the
+/// chosen pairs of the real set's cars have 3.9–166 radii of it, those of
+/// the three non-vehicles (suitcase, sign, gas cylinder) 0; at 0 / 0.5 / 1
+/// / 2 the synthetic set finds both wheels within the targets on 46 % at
+/// each, the real set is unchanged, and the held-out non-vehicles are
+/// rejected 0 / 2 / 2 / 2 of 2. The box starts 1.3 radii out (past an
+/// arch); started at 1.6 radii it lost big-wheeled cartoons and SUVs.
+pub const OVERHANG_EDGES: f64 = 1.0;
