@@ -672,7 +672,7 @@ fn drop_short(pieces: &mut Vec<Piece>, min_length: f64) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::tuning::ARCH_TOP;
     use crate::tyres::tyre_radii;
@@ -817,7 +817,7 @@ mod tests {
     /// A line drawing of a wheel-anchored template: its curves stroked in
     /// black, its tyres filled dark with light rims, front wheel on the
     /// left, wheelbase 700 px.
-    fn drawing_of(t: &Template) -> Image {
+    pub(crate) fn drawing_of(t: &Template) -> Image {
         drawing_lifted(t, |p| p)
     }
 

@@ -207,6 +207,27 @@ pub fn detect_document(
     doc.curves.extend(found.curves.iter().cloned());
     let r = |v: f64| (v * 100.0).round() / 100.0;
     doc.meta.insert("template".into(), json!(found.template));
+    if let Some(m) = found.margin {
+        // How sure the template choice is: a lead under the threshold is
+        // said, not hidden (the choice may flip on a slightly different
+        // picture).
+        doc.meta.insert(
+            "template_margin".into(),
+            json!((m * 1000.0).round() / 1000.0),
+        );
+        if m < tuning::TEMPLATE_MARGIN && !found.curves.is_empty() {
+            let runner = found.ranking.get(1).map_or("", |r| r.0.as_str());
+            let note = format!(
+                "template choice is close: {} leads {runner} by {m:.3} (under {}); check the result or name the template",
+                found.template,
+                tuning::TEMPLATE_MARGIN
+            );
+            host.warn(&note);
+            doc.meta.insert("template_uncertain".into(), json!(note));
+        } else {
+            doc.meta.remove("template_uncertain");
+        }
+    }
     if found.ranking.len() > 1 {
         doc.meta.insert(
             "template_ranking".into(),
@@ -319,5 +340,36 @@ mod tests {
             let name = spec.trim().trim_matches(',').trim();
             assert!(name.is_empty() || e.contains(name), "{spec}: {e}");
         }
+    }
+
+    #[test]
+    fn the_template_margin_is_reported_and_a_close_one_said() {
+        let car = load_template(CAR_SIDE).unwrap();
+        let img = crate::detect::tests::drawing_of(&car);
+        let params = descriptor().resolve([]).unwrap();
+        let doc = detect_document(Document::new(img), &params, &Host::detached()).unwrap();
+        let ranking = doc.meta["template_ranking"].as_array().unwrap();
+        let c = |k: usize| ranking[k]["confidence"].as_f64().unwrap();
+        let margin = doc.meta["template_margin"].as_f64().unwrap();
+        assert!(
+            (margin - (c(0) - c(1))).abs() < 0.002,
+            "{margin} vs {ranking:?}"
+        );
+        assert_eq!(
+            doc.meta.contains_key("template_uncertain"),
+            margin < tuning::TEMPLATE_MARGIN,
+            "{:?}",
+            doc.meta
+        );
+        // One template named: no choice, no margin.
+        let one = descriptor()
+            .resolve([(
+                "template",
+                restyle_sdk::descriptor::GivenValue::Text(CAR_SIDE),
+            )])
+            .unwrap();
+        let img = crate::detect::tests::drawing_of(&car);
+        let doc = detect_document(Document::new(img), &one, &Host::detached()).unwrap();
+        assert!(!doc.meta.contains_key("template_margin"));
     }
 }

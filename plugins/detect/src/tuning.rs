@@ -81,3 +81,11 @@ pub const UPSCALE_BLUR: f32 = 0.3;
 /// rejected 0 / 2 / 2 / 2 of 2. The box starts 1.3 radii out (past an
 /// arch); started at 1.6 radii it lost big-wheeled cartoons and SUVs.
 pub const OVERHANG_EDGES: f64 = 1.0;
+
+/// Below this lead of the best template's confidence over the next one's,
+/// `meta.template_uncertain` says the choice is close. The real set's
+/// leads are 0.008–0.026 between car and pickup (docs/detect.md), where the
+/// choice flips under small changes of the picture (`--perturb`); the
+/// bundled hatchback's is 0.07 (`detect-eval ../shared/data`, the margin
+/// column). Not a tuned value: a line between those.
+pub const TEMPLATE_MARGIN: f64 = 0.05;
