@@ -81,8 +81,11 @@ pub struct Detection {
     pub curve_confidence: Vec<(String, f64)>,
     /// Key points by name.
     pub keypoints: BTreeMap<String, [f64; 2]>,
-    /// Wheels, front first (wheel-anchored templates).
+    /// Wheels, front first (wheel-anchored templates): the front and the
+    /// rear axle.
     pub wheels: Vec<Circle>,
+    /// Axles between those, front to rear (lorries, buses).
+    pub middle_wheels: Vec<Circle>,
     /// Overall confidence (0..1).
     pub confidence: f64,
     /// Which side the product's front is on, for wheel anchors.
@@ -362,8 +365,19 @@ fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
             };
             let pair = hough::wheel_pair(&shared.cands, (w, h), *radius_range, &body_beyond);
             pair.map(|p| {
+                let p = hough::outer_axles(&shared.cands, p, &body_beyond);
                 let (left, right) = tyres_of(&shared.edges, p.left, p.right);
-                AnchorFound::Wheels(hough::WheelPair { left, right, ..p })
+                // Middle axles keep the ends' tyre size (one lorry, one tyre).
+                let grow = |c: Circle| Circle {
+                    r: 0.5 * (left.r + right.r),
+                    ..c
+                };
+                AnchorFound::Wheels(hough::WheelPair {
+                    left,
+                    right,
+                    middle: p.middle.map(|m| m.map(grow)),
+                    ..p
+                })
             })
         }
         Anchor::Box => silhouette_box(&shared.work.rgb).map(AnchorFound::Box),
@@ -408,7 +422,10 @@ fn finish(
     let mut pieces = shared.pieces.clone();
     // Edges inside the wheels are rims and spokes, not body lines.
     if let AnchorFound::Wheels(p) = &anchor {
-        for c in [p.left, p.right] {
+        for c in [Some(p.left), Some(p.right), p.middle[0], p.middle[1]]
+            .into_iter()
+            .flatten()
+        {
             for ps in pieces.iter_mut() {
                 ps.retain(|piece| {
                     let inside = piece
@@ -641,15 +658,19 @@ fn finish(
         } else {
             (p.right, p.left)
         };
-        out.wheels = [f, r]
-            .iter()
-            .map(|c| Circle {
-                cx: c.cx * s,
-                cy: c.cy * s,
-                r: c.r * s,
-                score: c.score,
-            })
-            .collect();
+        let to_input = |c: &Circle| Circle {
+            cx: c.cx * s,
+            cy: c.cy * s,
+            r: c.r * s,
+            score: c.score,
+        };
+        out.wheels = [f, r].iter().map(to_input).collect();
+        // Middle axles front to rear.
+        let mut middle: Vec<Circle> = p.middle.iter().flatten().map(to_input).collect();
+        if best.front_is == "right" {
+            middle.reverse();
+        }
+        out.middle_wheels = middle;
         out.front_is = Some(best.front_is);
     }
     dbg.curves(&work.rgb, &out, s);

@@ -129,6 +129,67 @@ fn votes_at(
     found
 }
 
+/// The pair widened to the outermost axles: a lorry's best-scoring pair
+/// is often two neighbouring axles. Beyond either wheel, the nearest
+/// candidate in line with the pair (centre within 6 % of the wheelbase of
+/// the line through them), of the same size (within 1.3×), with a third
+/// of its outline on edges, and no farther from that wheel than 0.6 of
+/// the pair's wheelbase (a tandem axle, not the next car's wheel) becomes
+/// the new end, the old one a middle axle (at most two), as long as the
+/// widened pair still passes `accept`.
+pub fn outer_axles(
+    cands: &[Circle],
+    pair: WheelPair,
+    accept: &dyn Fn(&Circle, &Circle) -> bool,
+) -> WheelPair {
+    let mut p = pair;
+    let (l0, r0) = (pair.left, pair.right);
+    let wb = (r0.cx - l0.cx).hypot(r0.cy - l0.cy);
+    let mean_r = 0.5 * (l0.r + r0.r);
+    let slope = (r0.cy - l0.cy) / (r0.cx - l0.cx).max(1e-9);
+    let in_line = |c: &Circle| {
+        let ratio = c.r.max(mean_r) / c.r.min(mean_r);
+        let cy = l0.cy + slope * (c.cx - l0.cx);
+        ratio <= 1.3 && (c.cy - cy).abs() <= 0.06 * wb && c.score >= 0.3
+    };
+    for _ in 0..2 {
+        if p.middle[1].is_some() {
+            break;
+        }
+        let beyond = |end: &Circle, side: f64| {
+            cands
+                .iter()
+                .filter(|c| in_line(c))
+                .filter(|c| {
+                    let d = (c.cx - end.cx) * side;
+                    d >= 2.0 * mean_r && d <= 0.6 * wb
+                })
+                .min_by(|a, b| ((a.cx - end.cx) * side).total_cmp(&((b.cx - end.cx) * side)))
+                .copied()
+        };
+        let widened = if let Some(c) = beyond(&p.right, 1.0).filter(|c| accept(&p.left, c)) {
+            let old = p.right;
+            p.right = c;
+            old
+        } else if let Some(c) = beyond(&p.left, -1.0).filter(|c| accept(c, &p.right)) {
+            let old = p.left;
+            p.left = c;
+            old
+        } else {
+            break;
+        };
+        let slot = usize::from(p.middle[0].is_some());
+        p.middle[slot] = Some(widened);
+    }
+    // Left first.
+    if let [Some(a), Some(b)] = p.middle {
+        if b.cx < a.cx {
+            p.middle = [Some(b), Some(a)];
+        }
+    }
+    p
+}
+
 /// Edge pixels beyond each wheel of a pair, away from the other: in the
 /// box from 1.3 radii outside the wheel's centre to 0.45 wheelbases out,
 /// from 3 radii above the centre to 1 below (left wheel first). A vehicle's
@@ -250,6 +311,8 @@ pub struct WheelPair {
     pub right: Circle,
     /// Combined score (0..~1).
     pub score: f64,
+    /// Axles between them (lorries, buses), left first.
+    pub middle: [Option<Circle>; 2],
 }
 
 /// The car priors: two circles of similar radius, centres at similar
@@ -300,6 +363,7 @@ pub fn wheel_pair(
                 best = Some(WheelPair {
                     left: l,
                     right: r,
+                    middle: [None, None],
                     score,
                 });
             }
@@ -341,5 +405,46 @@ mod tests {
         ];
         let p = wheel_pair(&cands, (1200.0, 600.0), [0.07, 0.16], &|_, _| true).unwrap();
         assert_eq!((p.left.cx, p.right.cx), (300.0, 900.0));
+    }
+
+    #[test]
+    fn a_pair_of_neighbouring_axles_is_widened_to_the_outermost() {
+        let c = |cx: f64, r: f64| Circle {
+            cx,
+            cy: 500.0,
+            r,
+            score: 0.8,
+        };
+        // A lorry: front axle at 200, tandem at 800 and 1050; the pair
+        // found is front + first tandem.
+        let cands = [
+            c(200.0, 60.0),
+            c(800.0, 60.0),
+            c(1050.0, 62.0),
+            c(1700.0, 60.0),
+        ];
+        let pair = WheelPair {
+            left: cands[0],
+            right: cands[1],
+            score: 0.8,
+            middle: [None, None],
+        };
+        let all = outer_axles(&cands, pair, &|_, _| true);
+        assert_eq!((all.left.cx, all.right.cx), (200.0, 1050.0));
+        assert_eq!(all.middle, [Some(cands[1]), None]);
+        // The wheel 650 px on (beyond 0.6 wheelbases) is the next
+        // vehicle's, and one the caller refuses is not taken either.
+        assert!(all.right.cx < 1700.0);
+        let refused = outer_axles(&cands, pair, &|_, r| r.cx < 1000.0);
+        assert_eq!(refused.right.cx, 800.0);
+        assert_eq!(refused.middle, [None, None]);
+        // Too small to be the same lorry's tyre.
+        let small = [c(200.0, 60.0), c(800.0, 60.0), c(1050.0, 30.0)];
+        let p2 = WheelPair {
+            left: small[0],
+            right: small[1],
+            ..pair
+        };
+        assert_eq!(outer_axles(&small, p2, &|_, _| true).right.cx, 800.0);
     }
 }

@@ -255,13 +255,21 @@ pub fn detect_document(
         ),
     );
     if !found.wheels.is_empty() {
+        // Front, rear, then any middle axles (front to rear).
+        let axles = ["front", "rear"]
+            .into_iter()
+            .chain(std::iter::repeat("middle"));
         doc.meta.insert(
             "wheels".into(),
             json!(
                 found
                     .wheels
                     .iter()
-                    .map(|w| json!({"cx": r(w.cx), "cy": r(w.cy), "r": r(w.r)}))
+                    .chain(&found.middle_wheels)
+                    .zip(axles)
+                    .map(
+                        |(w, axle)| json!({"cx": r(w.cx), "cy": r(w.cy), "r": r(w.r), "axle": axle})
+                    )
                     .collect::<Vec<_>>()
             ),
         );
