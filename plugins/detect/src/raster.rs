@@ -23,8 +23,74 @@ pub struct Working {
     pub scale: f64,
 }
 
-/// Composite over white (cut-outs have transparent backgrounds) and
-/// convert to float RGB.
+/// Backdrops a cut-out may be composited over, the first preferred.
+const BACKDROPS: [[f32; 3]; 4] = [[1.0; 3], [0.0; 3], [1.0, 0.0, 1.0], [0.0, 0.8, 0.0]];
+
+/// What to composite a cut-out over so its outline stays an edge: white,
+/// unless a tenth of the pixels along the alpha boundary are within 0.3
+/// (summed over RGB) of white — a white car cut out of its photo would
+/// lose its silhouette — then whichever of [`BACKDROPS`] lies farthest from
+/// them. The alpha channel is the product's outline; this keeps it one.
+pub fn backdrop(img: &Image) -> [f32; 3] {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let ch = img.layout().channels();
+    let max = img.max_value() as f32;
+    let at = |i: usize| -> f32 {
+        match img.pixels() {
+            Pixels::U8(v) => v[i] as f32 / max,
+            Pixels::U16(v) => v[i] as f32 / max,
+        }
+    };
+    let colour = |b: usize| {
+        if ch >= 3 {
+            [at(b), at(b + 1), at(b + 2)]
+        } else {
+            [at(b); 3]
+        }
+    };
+    // Opaque pixels next to transparent ones, on a grid of at most ~4 M
+    // visited pixels.
+    let step = ((w * h) as f64 / 4e6).sqrt().ceil().max(1.0) as usize;
+    let mut edge: Vec<[f32; 3]> = Vec::new();
+    for y in (0..h.saturating_sub(1)).step_by(step) {
+        for x in (0..w.saturating_sub(1)).step_by(step) {
+            let b = (y * w + x) * ch;
+            let a = at(b + ch - 1);
+            let (ar, ad) = (at(b + ch + ch - 1), at(b + w * ch + ch - 1));
+            if (a >= 0.5) != (ar >= 0.5) || (a >= 0.5) != (ad >= 0.5) {
+                let o = if a >= 0.5 {
+                    b
+                } else if ar >= 0.5 {
+                    b + ch
+                } else {
+                    b + w * ch
+                };
+                edge.push(colour(o));
+            }
+        }
+    }
+    if edge.is_empty() {
+        return BACKDROPS[0];
+    }
+    let tenth = |bg: [f32; 3]| {
+        let mut d: Vec<f32> = edge
+            .iter()
+            .map(|c| (0..3).map(|k| (c[k] - bg[k]).abs()).sum())
+            .collect();
+        d.sort_by(f32::total_cmp);
+        d[d.len() / 10]
+    };
+    if tenth(BACKDROPS[0]) >= 0.3 {
+        return BACKDROPS[0];
+    }
+    BACKDROPS
+        .into_iter()
+        .max_by(|a, b| tenth(*a).total_cmp(&tenth(*b)))
+        .unwrap_or(BACKDROPS[0])
+}
+
+/// Composite over a backdrop ([`backdrop`]: white unless the cut-out's own
+/// outline is white) and convert to float RGB.
 pub fn to_rgbf(img: &Image) -> Rgbf {
     to_rgbf_shrunk(img, 1)
 }
@@ -45,6 +111,7 @@ pub fn to_rgbf_shrunk(img: &Image, k: u32) -> Rgbf {
     // Samples as floats through a table (8 bit) or a division (16 bit).
     let lut: Vec<f32> = (0..256).map(|v| v as f32 / 255.0).collect();
     let max = img.max_value() as f32;
+    let back = if alpha { backdrop(img) } else { [1.0; 3] };
     let mut data = vec![0.0f32; ow * oh * 3];
     data.par_chunks_mut(ow * 3)
         .enumerate()
@@ -71,7 +138,7 @@ pub fn to_rgbf_shrunk(img: &Image, k: u32) -> Rgbf {
                     let rgb = if grey { [p[0]; 3] } else { [p[0], p[1], p[2]] };
                     let cell = &mut acc[x / k];
                     for c in 0..3 {
-                        cell[c] += rgb[c] * a + (1.0 - a);
+                        cell[c] += rgb[c] * a + back[c] * (1.0 - a);
                     }
                 }
             }
@@ -126,6 +193,33 @@ mod tests {
         assert!((t.rgb.height() as f64 * t.scale - 2000.0).abs() < 1.0);
         let upright = working(&Image::blank(197, 592, ColorLayout::Rgba, 8));
         assert_eq!(upright.rgb.height(), 1500);
+    }
+
+    #[test]
+    fn a_white_cut_out_keeps_its_outline() {
+        // A white disc on transparent: over white it would vanish.
+        let (w, h) = (200u32, 100u32);
+        let mut px = vec![0u8; (w * h * 4) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let i = ((y * w + x) * 4) as usize;
+                let inside = (x as f64 - 100.0).hypot(y as f64 - 50.0) < 40.0;
+                px[i..i + 4].copy_from_slice(&[250, 250, 250, if inside { 255 } else { 0 }]);
+            }
+        }
+        let white = Image::new(w, h, ColorLayout::Rgba, Pixels::U8(px.clone())).unwrap();
+        let back = backdrop(&white);
+        assert!(back.iter().sum::<f32>() < 2.0, "not white: {back:?}");
+        let rgb = to_rgbf(&white);
+        let (inside, outside) = (rgb.get_pixel(100, 50).0, rgb.get_pixel(5, 5).0);
+        let d: f32 = (0..3).map(|c| (inside[c] - outside[c]).abs()).sum();
+        assert!(d > 1.0, "{inside:?} vs {outside:?}");
+        // A dark cut-out keeps the white backdrop it always had.
+        for p in px.chunks_exact_mut(4) {
+            p[..3].copy_from_slice(&[30, 30, 120]);
+        }
+        let dark = Image::new(w, h, ColorLayout::Rgba, Pixels::U8(px)).unwrap();
+        assert_eq!(backdrop(&dark), [1.0; 3]);
     }
 
     #[test]
