@@ -32,6 +32,17 @@ pub enum Anchor {
         radius: f64,
         /// Smallest and largest plausible tyre radius in wheelbases.
         radius_range: [f64; 2],
+        /// Whether the body runs on past both wheels (a car's overhangs):
+        /// then a wheel pair needs edges beyond each wheel, which keeps
+        /// round corners and feet from passing for wheels. A motorcycle's
+        /// wheels are its ends: `false`.
+        #[serde(default = "default_true")]
+        overhangs: bool,
+        /// Largest height difference of the two wheel centres, as a
+        /// fraction of their horizontal distance (a smaller front wheel,
+        /// a picture a little off level).
+        #[serde(default = "default_tilt")]
+        tilt: f64,
     },
     /// The object's silhouette box maps to the unit square, y down.
     Box,
@@ -47,6 +58,14 @@ pub struct Constraints {
     /// How far (frame units) from its registered place the curve may lie.
     #[serde(default = "default_search")]
     pub search: f64,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_tilt() -> f64 {
+    0.12
 }
 
 fn default_search() -> f64 {
@@ -182,8 +201,15 @@ impl Template {
             rear,
             radius,
             radius_range,
+            tilt,
+            ..
         } = &self.anchor
         {
+            if !(tilt.is_finite() && (0.0..=0.5).contains(tilt)) {
+                return Err(format!(
+                    "field `anchor.tilt`: expected a number from 0 to 0.5, got {tilt}"
+                ));
+            }
             for (field, k) in [("front", front), ("rear", rear)] {
                 if !self.keypoints.contains_key(k) {
                     return Err(format!(
@@ -297,6 +323,38 @@ mod tests {
             }
         }
         assert!(n >= 2);
+    }
+
+    #[test]
+    fn a_wheel_anchor_defaults_to_overhangs_and_a_small_tilt() {
+        let wheels = |extra: &str| {
+            MINI.replace(
+                r#""anchor": {"type": "box"}"#,
+                &format!(
+                    r#""anchor": {{"type": "wheels", "front": "a", "rear": "b", "radius": 0.1, "radius_range": [0.05, 0.2]{extra}}}"#
+                ),
+            )
+        };
+        let t = Template::from_json(&wheels(""), "car.json").unwrap();
+        let Anchor::Wheels {
+            overhangs, tilt, ..
+        } = t.anchor
+        else {
+            panic!("{:?}", t.anchor)
+        };
+        assert!(overhangs);
+        assert_eq!(tilt, 0.12);
+        let bike = Template::from_json(&wheels(r#", "overhangs": false, "tilt": 0.2"#), "b.json");
+        let Anchor::Wheels {
+            overhangs, tilt, ..
+        } = bike.unwrap().anchor
+        else {
+            panic!()
+        };
+        assert!(!overhangs);
+        assert_eq!(tilt, 0.2);
+        let e = Template::from_json(&wheels(r#", "tilt": 3"#), "steep.json").unwrap_err();
+        assert!(e.contains("steep.json") && e.contains("anchor.tilt"), "{e}");
     }
 }
 

@@ -159,7 +159,7 @@ fn a_picture_without_a_car_gets_no_curves_and_a_warning() {
 }
 
 #[test]
-fn templates_lists_the_car_and_the_gas_cylinder_and_a_bad_template_is_named() {
+fn templates_lists_the_cars_the_motorcycle_and_the_gas_cylinder_and_a_bad_template_is_named() {
     let s = Scratch::new();
     let r = run(s.restyle(&[]).args(["templates", "--json"]));
     r.expect_code(0);
@@ -173,7 +173,8 @@ fn templates_lists_the_car_and_the_gas_cylinder_and_a_bad_template_is_named() {
     assert!(
         ids.contains(&"org.restyle.car-side")
             && ids.contains(&"org.restyle.car-pickup")
-            && ids.contains(&"org.restyle.gas-cylinder"),
+            && ids.contains(&"org.restyle.gas-cylinder")
+            && ids.contains(&"org.restyle.motorcycle-side"),
         "{ids:?}"
     );
 

@@ -103,6 +103,12 @@ pub struct Detection {
     pub margin: Option<f64>,
     /// The host asked to stop: the rest is incomplete.
     pub cancelled: bool,
+    /// What the confidence was made from, by name (0..1 unless said):
+    /// `anchor` (the wheel pair's score), `coverage`, `chamfer` (the
+    /// placement's distance to the edges before CPD, wheelbases), `found`
+    /// (share of the template's curves found), `facing_margin` (how much
+    /// more the other facing cost, relative).
+    pub evidence: Vec<(&'static str, f64)>,
 }
 
 impl Detection {
@@ -194,13 +200,33 @@ fn detect_working(
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         eprintln!("mean brightness {brightness:.3} (dark below {DARK})");
     }
-    let dark =
-        opts.edges.log_epsilon.is_none() && templates.iter().all(wheeled) && brightness < DARK;
-    if !dark {
-        return detect_pass(work, templates, opts, host, clock);
-    }
+    let may_log = opts.edges.log_epsilon.is_none() && templates.iter().all(wheeled);
+    let dark = may_log && brightness < DARK;
     let mut log = opts.clone();
     log.edges.log_epsilon = Some(LOG_EPSILON);
+    if !dark {
+        let mut d = detect_pass(work, templates, opts, host, clock);
+        // Brightness is not what makes tyres in shadow hard to see: the
+        // same dark photo brightened by a tone curve (gamma 0.6, tone
+        // mapping) is no longer dark, and its plain edges still miss the
+        // wheels. Log-brightness edges get a second try then.
+        if may_log && d.wheels.is_empty() && !d.cancelled {
+            let clock = Clock {
+                last: Instant::now(),
+                timings: std::mem::take(&mut d.timings),
+            };
+            let mut again = detect_pass(work, templates, &log, host, clock);
+            if !again.curves.is_empty() {
+                again.warnings.insert(
+                    0,
+                    "no wheel pair in plain edges: edges found on log brightness".into(),
+                );
+                return again;
+            }
+            d.timings = again.timings;
+        }
+        return d;
+    }
     let mut d = detect_pass(work, templates, &log, host, clock);
     if d.wheels.is_empty() && !d.cancelled {
         let clock = Clock {
@@ -276,7 +302,17 @@ fn detect_pass(
 
     host.progress(0.4, "anchoring");
     let cands = if templates.iter().any(wheeled) {
-        hough::circles(&edges, 0.02 * w, 0.15 * w, 40)
+        // A car's tyres are under 15 % of the picture's width; a template
+        // with bigger wheels (a motorcycle's, up to 0.3 wheelbases on a
+        // picture about 1.4 wheelbases wide) widens the search.
+        let largest = templates
+            .iter()
+            .filter_map(|t| match t.anchor {
+                Anchor::Wheels { radius_range, .. } => Some(0.75 * radius_range[1]),
+                Anchor::Box => None,
+            })
+            .fold(0.15, f64::max);
+        hough::circles(&edges, 0.02 * w, largest * w, 40)
     } else {
         Vec::new()
     };
@@ -293,60 +329,93 @@ fn detect_pass(
         return Detection::stopped();
     }
     host.progress(0.6, "registering the template");
-    let mut out = if templates.len() == 1 {
-        let anchor = anchors.into_iter().next().flatten();
-        let mut d = finish(&shared, &templates[0], anchor, opts, host, &dbg);
-        let mut timings = std::mem::take(&mut clock.timings);
-        timings.append(&mut d.timings);
-        clock.timings = timings;
-        d.ranking = vec![(templates[0].id.clone(), d.confidence)];
-        d
-    } else {
-        // Each template on its own core; the debug images are drawn for the
-        // winner alone, by running its (deterministic) part once more.
-        let quiet = Options {
-            debug: None,
-            ..opts.clone()
-        };
-        let found: Vec<Detection> = templates
-            .par_iter()
-            .zip(anchors.into_par_iter())
-            .map(|(t, a)| finish(&shared, t, a, &quiet, host, &Debug::new(None)))
-            .collect();
-        let mut ranking: Vec<(usize, f64)> = found
-            .iter()
-            .enumerate()
-            .map(|(k, d)| (k, d.confidence))
-            .collect();
-        // Best first; ties keep the order the templates were given in.
-        ranking.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let win = ranking[0].0;
-        if host.is_cancelled() {
-            return Detection::stopped();
-        }
-        let mut d = if opts.debug.is_some() {
-            finish(
-                &shared,
-                &templates[win],
-                anchor_of(&shared, &templates[win]),
-                opts,
-                host,
-                &dbg,
-            )
-        } else {
-            found.into_iter().nth(win).expect("one result per template")
-        };
-        clock.lap("templates: register + select + fit");
-        d.ranking = ranking
-            .iter()
-            .map(|&(k, c)| (templates[k].id.clone(), c))
-            .collect();
-        d.margin = ranking.get(1).map(|&(_, c)| ranking[0].1 - c);
-        d
+    // Each template on its own core, both facings of each; the debug
+    // images are drawn for the winner alone, by running its
+    // (deterministic) part once more.
+    let quiet = Options {
+        debug: None,
+        ..opts.clone()
     };
+    let prepared: Vec<Result<Prepared, Box<Detection>>> = templates
+        .par_iter()
+        .zip(anchors.into_par_iter())
+        .map(|(t, a)| finish(&shared, t, a, &quiet, host, &Debug::new(None)))
+        .collect();
+    let side = facing(&prepared);
+    let found: Vec<Detection> = templates
+        .par_iter()
+        .zip(prepared.into_par_iter())
+        .map(|(t, p)| result_of(&shared, t, p, side, &quiet, host, &Debug::new(None)))
+        .collect();
+    let mut ranking: Vec<(usize, f64)> = found
+        .iter()
+        .enumerate()
+        .map(|(k, d)| (k, d.confidence))
+        .collect();
+    // Best first; ties keep the order the templates were given in.
+    ranking.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let win = ranking[0].0;
+    if host.is_cancelled() {
+        return Detection::stopped();
+    }
+    let mut out = if opts.debug.is_some() {
+        let t = &templates[win];
+        let again = finish(&shared, t, anchor_of(&shared, t), opts, host, &dbg);
+        result_of(&shared, t, again, side, opts, host, &dbg)
+    } else {
+        found.into_iter().nth(win).expect("one result per template")
+    };
+    if templates.len() == 1 {
+        clock.timings.append(&mut out.timings);
+    } else {
+        clock.lap("templates: register + select + fit");
+    }
+    out.ranking = ranking
+        .iter()
+        .map(|&(k, c)| (templates[k].id.clone(), c))
+        .collect();
+    out.margin = ranking.get(1).map(|&(_, c)| ranking[0].1 - c);
     out.timings = clock.timings;
     out.warnings.extend(dbg.errors());
     out
+}
+
+/// Which way the product faces, from every wheeled template's two
+/// placements: the side whose placements cost less in sum
+/// ([`crate::place::Fit::facing_cost`]). Coverage alone hardly tells a
+/// car from its mirror image; the rigid fit before the non-rigid step
+/// does better, since bending a mirrored template onto the picture is
+/// what the chamfer distance measures — and templates that disagree on
+/// the shape (car and pickup) still vote on the facing.
+fn facing(prepared: &[Result<Prepared, Box<Detection>>]) -> Option<&'static str> {
+    let mut sum = [(0.0, 0usize); 2];
+    for (side, cost) in prepared.iter().flatten().flat_map(Prepared::costs) {
+        let k = usize::from(side == "right");
+        sum[k].0 += cost;
+        sum[k].1 += 1;
+    }
+    let [(l, nl), (r, nr)] = sum;
+    if nl == 0 || nr == 0 {
+        return None;
+    }
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        let votes: Vec<_> = prepared.iter().flatten().map(|p| p.top_vote).collect();
+        eprintln!(
+            "facing: cost left {l:.5} right {r:.5} (relative margin {:.3}), roof-top votes {votes:?}",
+            (l - r).abs() / (0.5 * (l + r))
+        );
+    }
+    // A near-tie (a symmetric cartoon, a bus) goes to the templates'
+    // roof-top cue, which is steadier there than the tie's sign.
+    if (l - r).abs() < crate::tuning::FACING_TIE * 0.5 * (l + r) {
+        let votes = prepared.iter().flatten().filter_map(|p| p.top_vote);
+        let left = votes.clone().filter(|&v| v == "left").count();
+        let right = votes.filter(|&v| v == "right").count();
+        if left != right {
+            return Some(if left > right { "left" } else { "right" });
+        }
+    }
+    Some(if l <= r { "left" } else { "right" })
 }
 
 /// Where a template anchors on this picture: its wheel pair among the
@@ -357,13 +426,19 @@ fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
         shared.work.rgb.height() as f64,
     );
     match &template.anchor {
-        Anchor::Wheels { radius_range, .. } => {
-            // The body runs on past both wheels ([`hough::overhangs`]).
+        Anchor::Wheels {
+            radius_range,
+            overhangs,
+            tilt,
+            ..
+        } => {
+            // The body runs on past both wheels ([`hough::overhangs`]),
+            // unless the template says its wheels are its ends.
             let body_beyond = |l: &Circle, r: &Circle| {
                 let [a, b] = hough::overhangs(&shared.edges, l, r);
-                a.min(b) as f64 >= crate::tuning::OVERHANG_EDGES * l.r.min(r.r)
+                !overhangs || a.min(b) as f64 >= crate::tuning::OVERHANG_EDGES * l.r.min(r.r)
             };
-            let pair = hough::wheel_pair(&shared.cands, (w, h), *radius_range, &body_beyond);
+            let pair = hough::wheel_pair(&shared.cands, (w, h), *radius_range, *tilt, &body_beyond);
             pair.map(|p| {
                 let p = hough::outer_axles(&shared.cands, p, &body_beyond);
                 let (left, right) = tyres_of(&shared.edges, p.left, p.right);
@@ -392,7 +467,7 @@ fn finish(
     opts: &Options,
     host: &Host<'_>,
     dbg: &Debug,
-) -> Detection {
+) -> Result<Prepared, Box<Detection>> {
     let mut out = Detection {
         template: template.id.clone(),
         ..Detection::default()
@@ -417,7 +492,7 @@ fn finish(
             }
             Anchor::Box => "no object found apart from the background".into(),
         });
-        return out;
+        return Err(Box::new(out));
     };
     let mut pieces = shared.pieces.clone();
     // Edges inside the wheels are rims and spokes, not body lines.
@@ -483,49 +558,150 @@ fn finish(
             "",
         )],
     };
-    // Which way the product faces. Coverage alone hardly tells a car from
-    // its mirror image; the template's highest key point does: a car's
-    // roof top lies behind the middle of the wheelbase (frame x 0.63 in
-    // the car template), so the placement that puts the image's highest
-    // edges on the same side of the middle wins. Coverage decides only
-    // when the highest edges sit at the middle.
-    let top_cue = top_edges(&index, &anchor);
+    // The two placements are independent: one per core.
+    let fits: Vec<Fit> = frames
+        .into_par_iter()
+        .map(|(frame, side)| place(template, frame, side, &anchor, &index, &sparse, &distances))
+        .collect();
+    clock.lap("register + select");
+    let top_vote = top_vote(template, &fits, top_edges(&index, &anchor));
+    Ok(Prepared {
+        anchor,
+        index,
+        fits,
+        top_vote,
+        out,
+        clock,
+    })
+}
+
+/// The facing the template's highest key point calls for: a car's roof
+/// top lies behind the middle of the wheelbase (frame x 0.63 in the car
+/// template), so the placement that puts the picture's highest edges on
+/// the same side of the middle is the one. None when either sits within
+/// 0.02 of the middle. Only near-ties of the fit use it ([`facing`]).
+fn top_vote(template: &Template, fits: &[Fit], top: Option<[f64; 2]>) -> Option<&'static str> {
     let template_top = template
         .keypoints
         .values()
         .min_by(|a, b| a[1].total_cmp(&b[1]))
-        .map(|p| p[0]);
-    // The two placements are independent: one per core.
-    let fits: Vec<(Fit, Option<f64>)> = frames
-        .into_par_iter()
-        .map(|(frame, side)| {
-            let fit = place(template, frame, side, &anchor, &index, &sparse, &distances);
-            let fx = top_cue.map(|x| {
-                let u2 = frame.u[0] * frame.u[0] + frame.u[1] * frame.u[1];
-                ((x[0] - frame.origin[0]) * frame.u[0] + (x[1] - frame.origin[1]) * frame.u[1]) / u2
-            });
-            (fit, fx)
-        })
-        .collect();
-    clock.lap("register + select");
-    let facing = |fx: Option<f64>| match (fx, template_top) {
-        (Some(fx), Some(t)) if (fx - 0.5).abs() > 0.02 && (t - 0.5).abs() > 0.02 => {
-            Some((fx > 0.5) == (t > 0.5))
+        .map(|p| p[0])?;
+    let top = top?;
+    let agrees = |f: &Fit| {
+        let u = f.frame.u;
+        let o = f.frame.origin;
+        let fx = ((top[0] - o[0]) * u[0] + (top[1] - o[1]) * u[1]) / (u[0] * u[0] + u[1] * u[1]);
+        ((fx - 0.5).abs() > 0.02 && (template_top - 0.5).abs() > 0.02)
+            .then_some((fx > 0.5) == (template_top > 0.5))
+    };
+    match fits {
+        [a, b] => match (agrees(a)?, agrees(b)?) {
+            (true, false) => Some(a.front_is),
+            (false, true) => Some(b.front_is),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// A template placed both ways on the picture, before the facing is
+/// chosen.
+struct Prepared {
+    anchor: AnchorFound,
+    index: PointIndex,
+    fits: Vec<Fit>,
+    /// The facing by the highest edges ([`top_vote`]).
+    top_vote: Option<&'static str>,
+    out: Detection,
+    clock: Clock,
+}
+
+impl Prepared {
+    /// What each facing's placement costs (wheel anchors).
+    fn costs(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        self.fits
+            .iter()
+            .filter(|f| !f.front_is.is_empty())
+            .map(|f| (f.front_is, f.facing_cost()))
+    }
+}
+
+/// The result of a template: its early answer, or the placement facing
+/// `side` (the only one when there is no choice) concluded.
+fn result_of(
+    shared: &Shared<'_>,
+    template: &Template,
+    prepared: Result<Prepared, Box<Detection>>,
+    side: Option<&'static str>,
+    opts: &Options,
+    host: &Host<'_>,
+    dbg: &Debug,
+) -> Detection {
+    let Prepared {
+        anchor,
+        index,
+        fits,
+        out,
+        clock,
+        ..
+    } = match prepared {
+        Ok(p) => p,
+        Err(d) => return *d,
+    };
+    let k = fits
+        .iter()
+        .position(|f| Some(f.front_is) == side)
+        .unwrap_or(0);
+    let margin = match fits.as_slice() {
+        [a, b] => {
+            let (this, other) = if k == 0 { (a, b) } else { (b, a) };
+            let (c, o) = (this.facing_cost(), other.facing_cost());
+            Some((o - c) / (0.5 * (o + c)).max(1e-9))
         }
         _ => None,
     };
-    let best = fits
-        .into_iter()
-        .max_by(|a, b| {
-            let (fa, fb) = (facing(a.1), facing(b.1));
-            match (fa, fb) {
-                (Some(x), Some(y)) if x != y => x.cmp(&y),
-                _ => a.0.score.total_cmp(&b.0.score),
-            }
-        })
-        .map(|(f, _)| f)
-        .expect("at least one placement");
-    dbg.registration(&work.rgb, &index, template, &best.frame, &best.deformation);
+    let fit = fits.into_iter().nth(k).expect("at least one placement");
+    let placed = Placed {
+        shared,
+        template,
+        anchor: &anchor,
+        index: &index,
+        fit,
+    };
+    let mut d = conclude(placed, out, opts, host, dbg, clock);
+    if let Some(m) = margin {
+        d.evidence.push(("facing_margin", m));
+    }
+    d
+}
+
+/// One placement of a template with what it was placed on.
+struct Placed<'a> {
+    shared: &'a Shared<'a>,
+    template: &'a Template,
+    anchor: &'a AnchorFound,
+    index: &'a PointIndex,
+    fit: Fit,
+}
+
+/// The curves, key points and confidence of one placement.
+fn conclude(
+    placed: Placed<'_>,
+    mut out: Detection,
+    opts: &Options,
+    host: &Host<'_>,
+    dbg: &Debug,
+    mut clock: Clock,
+) -> Detection {
+    let Placed {
+        shared,
+        template,
+        anchor,
+        index,
+        fit: best,
+    } = placed;
+    let work = shared.work;
+    dbg.registration(&work.rgb, index, template, &best.frame, &best.deformation);
 
     host.progress(0.9, "fitting Béziers");
     let s = work.scale;
@@ -587,6 +763,13 @@ fn finish(
         AnchorFound::Box(_) => 1.0,
     };
     out.confidence = (anchor_score * coverage).sqrt();
+    let n_curves = template.curves.len().max(1) as f64;
+    out.evidence = vec![
+        ("anchor", anchor_score),
+        ("coverage", coverage),
+        ("chamfer", best.chamfer),
+        ("found", (n_curves - missing.len() as f64) / n_curves),
+    ];
     // Key points: where the found curves start and end; the wheel centres
     // where the wheels are; a point at a curve's extreme along the length
     // (a bumper tip) at the found curve's extreme; others where the
@@ -848,6 +1031,16 @@ pub(crate) mod tests {
     /// The template's curves drawn in ink, its control points moved by
     /// `lift` (template frame), and its wheels as discs with rims.
     fn drawing_lifted(t: &Template, lift: impl Fn([f64; 2]) -> [f64; 2]) -> Image {
+        drawing_with_axles(t, lift, &[])
+    }
+
+    /// [`drawing_lifted`] with more wheels at frame x `middle` (a lorry's
+    /// axles between its front and rear ones).
+    fn drawing_with_axles(
+        t: &Template,
+        lift: impl Fn([f64; 2]) -> [f64; 2],
+        middle: &[f32],
+    ) -> Image {
         use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
         let (l, x0, y0) = DRAWN;
         let (w, h) = (1400u32, 720u32);
@@ -885,7 +1078,8 @@ pub(crate) mod tests {
         };
         let mut rim = Paint::default();
         rim.set_color_rgba8(190, 190, 190, 255);
-        for cx in [x0, x0 + l] {
+        let axles: Vec<f32> = [0.0, 1.0].iter().chain(middle).copied().collect();
+        for cx in axles.iter().map(|a| x0 + a * l) {
             for (r, paint) in [(radius as f32 * l, &ink), (0.6 * radius as f32 * l, &rim)] {
                 let circle = PathBuilder::from_circle(cx, y0, r).unwrap();
                 pix.fill_path(
@@ -1148,7 +1342,7 @@ pub(crate) mod tests {
         let cands = hough::circles(&edges, 0.02 * w, 0.15 * w, 40);
         let size = (w, work.rgb.height() as f64);
         // The ends pass every circle and pair test …
-        let corners = hough::wheel_pair(&cands, size, [0.08, 0.16], &|_, _| true)
+        let corners = hough::wheel_pair(&cands, size, [0.08, 0.16], 0.12, &|_, _| true)
             .expect("the ends look like a wheel pair");
         // … but the body does not run on past them.
         assert_eq!(
@@ -1162,5 +1356,239 @@ pub(crate) mod tests {
         let car = drawing_of(&t);
         let found = detect(&car, &t, &Options::default(), &Host::detached());
         assert_eq!(found.wheels.len(), 2);
+    }
+
+    /// The motorcycle template, as shipped.
+    fn motorcycle() -> Template {
+        Template::from_json(crate::BUILTIN_MOTORCYCLE, "motorcycle").unwrap()
+    }
+
+    #[test]
+    fn a_motorcycle_is_found_by_its_template_and_not_by_the_cars() {
+        let bike = motorcycle();
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let pickup = Template::from_json(crate::BUILTIN_PICKUP, "pickup").unwrap();
+        let img = drawing_of(&bike);
+        // Its wheels are too big for a car's, so the car templates see its
+        // rims at best (as a pair of wheels under no car).
+        let cars = detect_any(
+            &img,
+            &[car.clone(), pickup.clone()],
+            &Options::default(),
+            &Host::detached(),
+        );
+        let all = [car, pickup, bike.clone()];
+        let d = detect_any(&img, &all, &Options::default(), &Host::detached());
+        assert_eq!(d.template, bike.id, "ranking {:?}", d.ranking);
+        assert_eq!(d.front_is, Some("left"));
+        let (l, x0, y0) = DRAWN;
+        let r = 0.21 * l as f64;
+        for (w, cx) in d.wheels.iter().zip([x0, x0 + l]) {
+            assert!((w.cx - cx as f64).abs() < 0.02 * 1400.0, "{w:?}");
+            assert!((w.cy - y0 as f64).abs() < 0.02 * 1400.0, "{w:?}");
+            assert!((w.r / r - 1.0).abs() < 0.1, "{w:?} vs radius {r}");
+        }
+        let labels: Vec<&str> = d.curves.iter().map(|c| c.label.as_str()).collect();
+        assert!(labels.len() >= 3, "{labels:?}, warnings {:?}", d.warnings);
+        assert!(
+            d.confidence > cars.confidence + 0.1,
+            "motorcycle {} vs cars {}",
+            d.confidence,
+            cars.confidence
+        );
+        // Mirrored, the front is on the right.
+        let Pixels::U8(px) = img.pixels() else {
+            unreachable!()
+        };
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let mut flipped = px.clone();
+        for y in 0..h {
+            for x in 0..w {
+                let (a, b) = ((y * w + x) * 3, (y * w + (w - 1 - x)) * 3);
+                flipped[a..a + 3].copy_from_slice(&px[b..b + 3]);
+            }
+        }
+        let mirror = Image::new(
+            img.width(),
+            img.height(),
+            ColorLayout::Rgb,
+            Pixels::U8(flipped),
+        )
+        .unwrap();
+        let m = detect_any(&mirror, &all, &Options::default(), &Host::detached());
+        assert_eq!(m.template, bike.id);
+        assert_eq!(m.front_is, Some("right"));
+    }
+
+    /// `img` (RGB, 8 bits) with every channel through `f` (0..1).
+    fn retoned(img: &Image, f: impl Fn(f64) -> f64) -> Image {
+        let Pixels::U8(px) = img.pixels() else {
+            unreachable!()
+        };
+        let px = px
+            .iter()
+            .map(|&v| (f(v as f64 / 255.0).clamp(0.0, 1.0) * 255.0).round() as u8)
+            .collect();
+        Image::new(img.width(), img.height(), ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+    }
+
+    /// The largest distance between the wheels of two detections, and
+    /// the mean distance between their roof lines, px.
+    fn apart(a: &Detection, b: &Detection) -> (f64, f64) {
+        let wheels = a
+            .wheels
+            .iter()
+            .zip(&b.wheels)
+            .map(|(p, q)| (p.cx - q.cx).hypot(p.cy - q.cy))
+            .fold(0.0, f64::max);
+        let roof = |d: &Detection| {
+            d.curves
+                .iter()
+                .find(|c| c.label == "roof_line")
+                .map(|c| c.source.clone())
+                .expect("a roof line")
+        };
+        let (ra, rb) = (roof(a), roof(b));
+        let along = |c: &restyle_sdk::BezierChain, n: usize| -> Vec<restyle_sdk::Point> {
+            let segments = c.segment_count() as f64;
+            (0..=n)
+                .map(|k| c.eval(segments * k as f64 / n as f64))
+                .collect()
+        };
+        let (pa, pb) = (along(&ra, 60), along(&rb, 300));
+        let mean = pa
+            .iter()
+            .map(|p| {
+                pb.iter()
+                    .map(|q| (p.x - q.x).hypot(p.y - q.y))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum::<f64>()
+            / pa.len() as f64;
+        (wheels, mean)
+    }
+
+    #[test]
+    fn a_retoned_copy_gives_the_same_wheels_and_roof() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let img = drawing_of(&car);
+        let opts = Options::default();
+        let base = detect(&img, &car, &opts, &Host::detached());
+        assert_eq!(base.wheels.len(), 2);
+        // The re-toning: gamma 0.6 and 1.6, a tone-mapping curve,
+        // one stop down (about × 0.73 in sRGB).
+        type ToneCurve = fn(f64) -> f64;
+        let curves: [(&str, ToneCurve); 4] = [
+            ("gamma 0.6", |x| x.powf(0.6)),
+            ("gamma 1.6", |x| x.powf(1.6)),
+            ("tone-mapped", |x| 2.0 * x / (1.0 + x)),
+            ("−1 EV", |x| 0.73 * x),
+        ];
+        let length = 1.6 * DRAWN.0 as f64;
+        for (name, f) in curves {
+            let d = detect(&retoned(&img, f), &car, &opts, &Host::detached());
+            assert_eq!(d.wheels.len(), 2, "{name}: {:?}", d.warnings);
+            assert_eq!(d.front_is, base.front_is, "{name}");
+            let (wheels, roof) = apart(&base, &d);
+            assert!(
+                wheels < 0.005 * 1400.0,
+                "{name}: wheels {wheels:.1} px apart"
+            );
+            assert!(roof < 0.015 * length, "{name}: roof {roof:.1} px apart");
+        }
+    }
+
+    #[test]
+    fn a_tiny_cut_out_is_found_like_a_large_one() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let big = drawing_of(&car);
+        let Pixels::U8(px) = big.pixels() else {
+            unreachable!()
+        };
+        // 140 px wide, the car's ink (thickened to 15 px, so its lines
+        // are 1.5 px wide once small) as alpha over transparent black: a
+        // small cut-out whose every line is its alpha's outline.
+        let (w, h) = (big.width() as usize, big.height() as usize);
+        let ink: Vec<u8> = px.chunks(3).map(|p| 255 - p[0].min(p[1])).collect();
+        let grow = |v: &[u8], step: usize, n: usize, len: usize| -> Vec<u8> {
+            (0..v.len())
+                .map(|i| {
+                    let (line, at) = ((i / step) / len * len * step + i % step, (i / step) % len);
+                    (at.saturating_sub(7)..(at + 8).min(len))
+                        .map(|k| v[line + k * step])
+                        .max()
+                        .unwrap_or(0)
+                        .max(v[i] * u8::from(n > 0))
+                })
+                .collect()
+        };
+        let ink = grow(&grow(&ink, 1, 1, w), w, 1, h);
+        let rgba = image::RgbaImage::from_fn(w as u32, h as u32, |x, y| {
+            image::Rgba([0, 0, 0, ink[y as usize * w + x as usize]])
+        });
+        let rgba = image::imageops::resize(&rgba, 140, 72, image::imageops::FilterType::Triangle);
+        let small = Image::new(140, 72, ColorLayout::Rgba, Pixels::U8(rgba.into_raw())).unwrap();
+        let d = detect(&small, &car, &Options::default(), &Host::detached());
+        assert_eq!(d.wheels.len(), 2, "{:?}", d.warnings);
+        let (l, x0, y0) = DRAWN;
+        let s = 140.0 / 1400.0;
+        // The tyre as drawn, thickened by the 7 px of ink growth.
+        let r = (0.115 * l as f64 + 7.0) * s;
+        for (w, cx) in d.wheels.iter().zip([x0, x0 + l]) {
+            assert!((w.cx - cx as f64 * s).abs() < 0.02 * 140.0, "{w:?}");
+            assert!((w.cy - y0 as f64 * s).abs() < 0.02 * 140.0, "{w:?}");
+            // The target is 10 %; at 8.75 px of radius this picture's
+            // tyres come out about 17 % large (the edge blur that keeps a
+            // small picture's lines, `tuning::UPSCALE_BLUR`, widens them).
+            assert!((w.r / r - 1.0).abs() < 0.25, "{w:?} against {r}");
+        }
+        assert!(!d.curves.is_empty(), "{:?}", d.warnings);
+    }
+
+    #[test]
+    fn an_alpha_only_silhouette_is_read_like_the_drawing() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let img = drawing_of(&car);
+        let Pixels::U8(px) = img.pixels() else {
+            unreachable!()
+        };
+        // Every pixel black; only alpha (the ink) says where the car is.
+        let rgba: Vec<u8> = px
+            .chunks(3)
+            .flat_map(|p| [0, 0, 0, 255 - p[0].min(p[1]).min(p[2])])
+            .collect();
+        let alpha = Image::new(
+            img.width(),
+            img.height(),
+            ColorLayout::Rgba,
+            Pixels::U8(rgba),
+        )
+        .unwrap();
+        let opts = Options::default();
+        let base = detect(&img, &car, &opts, &Host::detached());
+        let d = detect(&alpha, &car, &opts, &Host::detached());
+        assert_eq!(d.wheels.len(), 2, "{:?}", d.warnings);
+        let (wheels, roof) = apart(&base, &d);
+        assert!(wheels < 0.005 * 1400.0, "wheels {wheels:.1} px apart");
+        assert!(
+            roof < 0.015 * 1.6 * DRAWN.0 as f64,
+            "roof {roof:.1} px apart"
+        );
+    }
+
+    #[test]
+    fn a_three_axle_vehicle_is_anchored_on_its_outer_axles() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let img = drawing_with_axles(&car, |p| p, &[0.72]);
+        let d = detect(&img, &car, &Options::default(), &Host::detached());
+        let (l, x0, _) = DRAWN;
+        assert_eq!(d.wheels.len(), 2, "{:?}", d.warnings);
+        let xs: Vec<f64> = d.wheels.iter().map(|w| w.cx).collect();
+        assert!(
+            (xs[0] - x0 as f64).abs() < 10.0 && (xs[1] - (x0 + l) as f64).abs() < 10.0,
+            "{xs:?}"
+        );
+        assert_eq!(d.middle_wheels.len(), 1, "{:?}", d.middle_wheels);
+        assert!((d.middle_wheels[0].cx - (x0 + 0.72 * l) as f64).abs() < 10.0);
     }
 }

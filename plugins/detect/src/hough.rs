@@ -136,7 +136,8 @@ fn votes_at(
 /// of its outline on edges, and no farther from that wheel than 0.6 of
 /// the pair's wheelbase (a tandem axle, not the next car's wheel) becomes
 /// the new end, the old one a middle axle (at most two), as long as the
-/// widened pair still passes `accept`.
+/// widened pair still passes `accept`. Wheels in line between the ends
+/// are middle axles too.
 pub fn outer_axles(
     cands: &[Circle],
     pair: WheelPair,
@@ -180,6 +181,28 @@ pub fn outer_axles(
         };
         let slot = usize::from(p.middle[0].is_some());
         p.middle[slot] = Some(widened);
+    }
+    // The best pair may be the outermost axles already (or widening may
+    // have stopped): in-line wheels between the ends, clear of both and
+    // of each other, are middle axles too — best outlines first.
+    let mut between: Vec<Circle> = cands
+        .iter()
+        .filter(|c| in_line(c))
+        .filter(|c| c.cx - p.left.cx >= 2.0 * mean_r && p.right.cx - c.cx >= 2.0 * mean_r)
+        .copied()
+        .collect();
+    between.sort_by(|a, b| b.score.total_cmp(&a.score));
+    for c in between {
+        let clear = p
+            .middle
+            .iter()
+            .flatten()
+            .all(|m| (m.cx - c.cx).abs() >= 2.0 * mean_r);
+        match p.middle {
+            [None, _] => p.middle[0] = Some(c),
+            [Some(_), None] if clear => p.middle[1] = Some(c),
+            _ => {}
+        }
     }
     // Left first.
     if let [Some(a), Some(b)] = p.middle {
@@ -325,6 +348,7 @@ pub fn wheel_pair(
     cands: &[Circle],
     (width, height): (f64, f64),
     radius_range: [f64; 2],
+    tilt: f64,
     accept: &dyn Fn(&Circle, &Circle) -> bool,
 ) -> Option<WheelPair> {
     let mut best: Option<WheelPair> = None;
@@ -338,7 +362,7 @@ pub fn wheel_pair(
             let wheelbase = dx.hypot(dy);
             let rel = mean_r / wheelbase;
             if ratio > 1.3
-                || dy > 0.12 * dx
+                || dy > tilt * dx
                 // A rim (≈ 0.7 of its tyre) may stand for its wheel here;
                 // the tyre around it is found afterwards.
                 || rel < 0.6 * radius_range[0]
@@ -403,8 +427,23 @@ mod tests {
             c(600.0, 100.0, 60.0, 1.0),  // too high up
             c(1000.0, 420.0, 20.0, 1.0), // too small for its partner
         ];
-        let p = wheel_pair(&cands, (1200.0, 600.0), [0.07, 0.16], &|_, _| true).unwrap();
+        let p = wheel_pair(&cands, (1200.0, 600.0), [0.07, 0.16], 0.12, &|_, _| true).unwrap();
         assert_eq!((p.left.cx, p.right.cx), (300.0, 900.0));
+    }
+
+    #[test]
+    fn wheel_centres_at_different_heights_need_the_templates_tilt() {
+        let c = |cx, cy| Circle {
+            cx,
+            cy,
+            r: 60.0,
+            score: 0.9,
+        };
+        // The front wheel 90 px higher over 600 px: 0.15 of the distance.
+        let cands = [c(300.0, 400.0), c(900.0, 490.0)];
+        let size = (1200.0, 600.0);
+        assert!(wheel_pair(&cands, size, [0.07, 0.16], 0.12, &|_, _| true).is_none());
+        assert!(wheel_pair(&cands, size, [0.07, 0.16], 0.2, &|_, _| true).is_some());
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! image's pixels. What to look for comes from product templates (data:
 //! `templates/*.json`, `docs/template-guide.md`); by default every template
 //! of kind `car` is tried and the most confident result kept
-//! ([`load_templates`], [`detect_any`]).
+//! ([`load_templates`], [`detect_any`]); `template=motorcycle` is the
+//! two-wheeler, written as data the same way.
 //!
 //! ## How the parts fit
 //! Work happens at the paper's normalised width of 1500 px ([`raster`]).
@@ -18,9 +19,11 @@
 //! 4. [`hough`]: wheels by a gradient-directed circle Hough transform and
 //!    the car's priors (wheel-anchored templates); box-anchored templates
 //!    use the object's silhouette box instead ([`detect`]).
-//! 5. [`register`]: the template placed by its anchor (for wheels, its part
-//!    above the arches stretched to the image's height first), then moved
-//!    onto the edge points by non-rigid CPD held at the anchor points.
+//! 5. [`register`]: the template placed by its anchor (for wheels, both
+//!    ways round, its part above the arches stretched to the image's
+//!    height first; the facing that fits better wins, [`place`]), then
+//!    moved onto the edge points by non-rigid CPD held at the anchor
+//!    points.
 //! 6. [`select`]: per template curve, the edge run inside its search band
 //!    with the largest coverage (a dynamic programme over stations and
 //!    offsets).
@@ -66,11 +69,15 @@ pub const CAR_SIDE: &str = "org.restyle.car-side";
 pub const BUILTIN_CAR: &str = include_str!("../../../templates/car-side.json");
 /// The pickup template, compiled in like [`BUILTIN_CAR`].
 pub const BUILTIN_PICKUP: &str = include_str!("../../../templates/car-pickup.json");
+/// The motorcycle template (kind `motorcycle`), compiled in like
+/// [`BUILTIN_CAR`].
+pub const BUILTIN_MOTORCYCLE: &str = include_str!("../../../templates/motorcycle-side.json");
 
 fn builtins() -> Vec<Template> {
     [
         (BUILTIN_CAR, "built-in car-side template"),
         (BUILTIN_PICKUP, "built-in car-pickup template"),
+        (BUILTIN_MOTORCYCLE, "built-in motorcycle-side template"),
     ]
     .iter()
     .map(|(json, name)| {
@@ -276,6 +283,12 @@ pub fn detect_document(
     }
     if let Some(side) = found.front_is {
         doc.meta.insert("front_is".into(), json!(side));
+    }
+    if let Some((_, m)) = found.evidence.iter().find(|e| e.0 == "facing_margin") {
+        // How much worse the mirror image fitted (relative): near 0, front
+        // and rear may be swapped.
+        doc.meta
+            .insert("facing_margin".into(), json!((m * 1000.0).round() / 1000.0));
     }
     host.progress(1.0, "done");
     Ok(doc)

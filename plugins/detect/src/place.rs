@@ -1,6 +1,7 @@
 //! Placement: the template put on the picture by its anchor's frame,
 //! stretched ([`crate::height`]), registered by CPD and traced curve by
-//! curve; and the facing cue that tells a product from its mirror image.
+//! curve; and what a placement costs when a product is told from its
+//! mirror image.
 
 use restyle_sdk::template::{Anchor, Template};
 
@@ -18,6 +19,19 @@ pub(crate) struct Fit {
     pub(crate) traced: Vec<(usize, select::Traced)>,
     pub(crate) score: f64,
     pub(crate) front_is: &'static str,
+    /// Root-mean-square distance (frame units, capped at 0.05) from the
+    /// template's samples to the nearest edge after the height search:
+    /// how well the shape fits before the non-rigid step bends it.
+    pub(crate) chamfer: f64,
+}
+
+impl Fit {
+    /// What this placement costs when the two facings are weighed (lower
+    /// is better): the chamfer distance, reduced by the share of the
+    /// lines found on edges. See [`crate::tuning::FACING_COVERAGE`].
+    pub(crate) fn facing_cost(&self) -> f64 {
+        self.chamfer * (1.0 - crate::tuning::FACING_COVERAGE * self.score)
+    }
 }
 
 /// Mean position of the highest edge points above and around the wheels
@@ -76,6 +90,14 @@ pub(crate) fn place(
         let pivot = -ARCH_TOP * radius;
         frame = stretch(frame, pivot, &samples, distances);
     }
+    let far = (0.05 * scale) as f32;
+    let chamfer = (samples
+        .iter()
+        .map(|&p| f64::from(distances.at(frame.apply(p), far)).powi(2))
+        .sum::<f64>()
+        / samples.len().max(1) as f64)
+        .sqrt()
+        / scale;
     let mut y0: Vec<[f64; 2]> = samples.iter().map(|&p| frame.apply(p)).collect();
     let mut anchors = Vec::new();
     if let (AnchorFound::Wheels(_), Anchor::Wheels { front, rear, .. }) = (anchor, &template.anchor)
@@ -146,5 +168,6 @@ pub(crate) fn place(
         traced,
         score: if total > 0.0 { covered / total } else { 0.0 },
         front_is: side,
+        chamfer,
     }
 }

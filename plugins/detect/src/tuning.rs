@@ -89,3 +89,26 @@ pub const OVERHANG_EDGES: f64 = 1.0;
 /// bundled hatchback's is 0.07 (`detect-eval ../shared/data`, the margin
 /// column). Not a tuned value: a line between those.
 pub const TEMPLATE_MARGIN: f64 = 0.05;
+
+/// How much the share of a placement's lines found on edges lowers its
+/// chamfer distance when the two facings are weighed
+/// ([`crate::place::Fit::facing_cost`]; the costs of every wheeled
+/// template are summed per facing, so the templates vote). Over the
+/// pictures whose wheels were found (`FACING_DUMP`-style trace of both
+/// placements, docs/benchmarks.md), wrong facings at 0 / 0.5 / 1 / 2:
+/// synthetic seed 1 46 / 35 / 59 / 89 of 250, seed 2 (held out, not used
+/// to choose) 35 / 38 / 55 / 90 of 220, real set 1 / 0 / 0 / 3 of 6. The
+/// cue before — the highest edges' side of the wheelbase's middle, then
+/// coverage — had 88, 85 and 0; the chamfer distance per template alone
+/// 52, 40 and 1.
+pub const FACING_COVERAGE: f64 = 0.5;
+
+/// When the two facings' summed costs differ by less than this (relative),
+/// the templates' roof-top cue decides instead (`detect::facing`). The
+/// real set's cartoon saloon, nearly symmetric, differs by 0.014 and
+/// swapped front and rear in 3 of 11 `--perturb` variants on costs alone
+/// (never with the roof-top cue). Over the same trace as
+/// [`FACING_COVERAGE`], wrong facings at 0 / 0.01 / 0.02 / 0.03 / 0.05:
+/// seed 1 35 / 34 / 39 / 43 / 47 of 250, seed 2 38 / 39 / 41 / 45 / 51 of
+/// 220, real set 0 at each.
+pub const FACING_TIE: f64 = 0.02;
