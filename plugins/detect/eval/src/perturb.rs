@@ -32,7 +32,7 @@ impl Variant {
 }
 
 /// The variants, by name, in the order they are reported.
-pub const NAMES: [&str; 7] = [
+pub const NAMES: [&str; 11] = [
     "scaled 0.9",
     "scaled 1.1",
     "padded 4 %",
@@ -40,7 +40,33 @@ pub const NAMES: [&str; 7] = [
     "darker 10 %",
     "noise σ 3",
     "jpeg q85",
+    // The re-toning of issue 14: the same picture through other tone
+    // curves.
+    "gamma 0.6",
+    "gamma 1.6",
+    "tone-mapped",
+    "−1 EV",
 ];
+
+/// A channel value (0..255) through a curve on 0..1.
+fn through(v: u8, f: impl Fn(f64) -> f64) -> u8 {
+    (f(v as f64 / 255.0).clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// −1 EV on linear light: the sRGB value to linear, halved, and back.
+fn one_stop_down(v: f64) -> f64 {
+    let lin = if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    };
+    let l = 0.5 * lin;
+    if l <= 0.0031308 {
+        12.92 * l
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    }
+}
 
 fn to_sdk(img: &DynamicImage) -> Image {
     let (w, h) = img.dimensions();
@@ -146,6 +172,16 @@ pub fn make(img: &DynamicImage, name: &str) -> Result<Variant, String> {
                 image::RgbImage::from_raw(w, h, buf).ok_or("JPEG round trip changed the size")?,
             )))
         }
+        "gamma 0.6" | "gamma 1.6" => {
+            let g = if name.ends_with("0.6") { 0.6 } else { 1.6 };
+            Ok(plain(map_colour(img, |v, _| through(v, |x| x.powf(g)))))
+        }
+        // Reinhard's curve, scaled so white stays white: shadows lifted,
+        // highlights compressed.
+        "tone-mapped" => Ok(plain(map_colour(img, |v, _| {
+            through(v, |x| 2.0 * x / (1.0 + x))
+        }))),
+        "−1 EV" => Ok(plain(map_colour(img, |v, _| through(v, one_stop_down)))),
         other => Err(format!("no variant called {other:?}")),
     }
 }
@@ -166,6 +202,27 @@ mod tests {
         assert_eq!((v.pixels.width(), v.pixels.height()), (208, 104));
         assert_eq!(v.back([8.0, 4.0]), [0.0, 0.0]);
         assert!(make(&img, "jpeg q85").is_err(), "alpha");
+    }
+
+    #[test]
+    fn retoned_variants_move_the_mid_tones_their_way() {
+        let grey =
+            |v: u8| DynamicImage::ImageRgb8(image::RgbImage::from_pixel(4, 4, image::Rgb([v; 3])));
+        let at = |name: &str, v: u8| {
+            let out = make(&grey(v), name).unwrap();
+            let Pixels::U8(px) = out.pixels.pixels() else {
+                unreachable!()
+            };
+            px[0]
+        };
+        for name in ["gamma 0.6", "gamma 1.6", "tone-mapped"] {
+            assert_eq!((at(name, 0), at(name, 255)), (0, 255), "{name}");
+        }
+        assert!(at("gamma 0.6", 128) > 150 && at("gamma 1.6", 128) < 100);
+        assert!(at("tone-mapped", 128) > 160);
+        // One stop down: white to 50 % linear light, sRGB 188.
+        assert_eq!(at("−1 EV", 255), 188);
+        assert!(at("−1 EV", 128) < 100);
     }
 
     #[test]

@@ -11,6 +11,9 @@ use serde_json::Value;
 
 use crate::{LINES, Scores, fmt, median};
 
+/// The parts of [`Detection::evidence`] reported.
+const EVIDENCE: [&str; 5] = ["anchor", "coverage", "chamfer", "found", "facing_margin"];
+
 /// Targets: wheel centre ≤ 2 % of the width, radius ≤ 10 %, key points ≤
 /// 3 % of the length (median), each line ≤ 1.5 % mean distance.
 pub const CENTRE: f64 = 2.0;
@@ -35,6 +38,10 @@ pub struct Row {
     pub expected: [bool; 3],
     pub ms: f64,
     pub width: f64,
+    /// What the confidence was made from ([`Detection::evidence`]).
+    pub evidence: Vec<(&'static str, f64)>,
+    /// Middle axles found, and in the truth (`synth.other_wheels`).
+    pub middle: (usize, usize),
 }
 
 /// A set's name: the folder's, with `(synthetic, seed S)` when made by
@@ -105,6 +112,13 @@ impl Row {
             expected,
             ms,
             width,
+            evidence: found.evidence.clone(),
+            middle: (
+                found.middle_wheels.len(),
+                truth["synth"]["other_wheels"]
+                    .as_array()
+                    .map_or(0, |v| v.len()),
+            ),
         }
     }
 
@@ -283,6 +297,26 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
             fmt(auc(&ranked)),
             fmt(auc(&with_neg)),
         );
+        // The same for each part of the evidence, to see which carry the
+        // signal (a missing part counts as 0).
+        let parts: Vec<String> = EVIDENCE
+            .iter()
+            .map(|&part| {
+                let items: Vec<(f64, bool)> = of
+                    .iter()
+                    .filter(|r| r.eval == "full" || r.negative())
+                    .map(|r| {
+                        let v = r.evidence.iter().find(|e| e.0 == part).map_or(0.0, |e| e.1);
+                        (v, !r.negative() && r.correct())
+                    })
+                    .collect();
+                format!("{part} {}", fmt(auc(&items)))
+            })
+            .collect();
+        println!(
+            "{set}: ROC AUC of each part of the evidence, negatives counted as wrong: {}",
+            parts.join(", ")
+        );
         let mut near: Vec<f64> = of
             .iter()
             .filter(|r| (1000.0..=2200.0).contains(&r.width))
@@ -303,11 +337,32 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
         println!(
             "{set}: front and rear swapped (wheels right, facing wrong) on {} pictures{}",
             swapped.len(),
-            if swapped.is_empty() || swapped.len() > 60 {
+            if swapped.is_empty() {
                 String::new()
+            } else if swapped.len() > 20 {
+                // Too many names to read: the kinds they are.
+                let mut kinds: BTreeMap<&str, usize> = BTreeMap::new();
+                for r in of.iter().filter(|r| r.scores.swapped) {
+                    *kinds.entry(r.kind.as_str()).or_default() += 1;
+                }
+                let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
+                format!(" ({})", kinds.join(", "))
             } else {
                 format!(": {}", swapped.join(", "))
             }
+        );
+        let with_wheels: Vec<&Row> = of.iter().copied().filter(|r| r.wheels_ok()).collect();
+        let right = with_wheels
+            .iter()
+            .filter(|r| r.middle.0 == r.middle.1)
+            .count();
+        let extra = with_wheels
+            .iter()
+            .filter(|r| r.middle.0 > r.middle.1)
+            .count();
+        println!(
+            "{set}: middle axles, on the {} pictures with both wheels within the targets: as many as the truth's on {right}, more on {extra}",
+            with_wheels.len()
         );
         for r in of.iter().filter(|r| r.negative() && !r.rejected(threshold)) {
             println!(
