@@ -6,7 +6,8 @@
 //! (docs/benchmarks.md, "Detection on pictures it was not tuned on").
 //! Constants whose comment names only the real set were chosen before the
 //! synthetic set existed; their sensitivity over it is still to measure
-//! (issue 14).
+//! (issue 14). A second synthetic set (`--seed 2`) is held out: no
+//! constant is chosen on it, it checks the choice.
 
 /// ε of the log-brightness edges used first on a dark picture.
 pub const LOG_EPSILON: f32 = 0.1;
@@ -22,7 +23,11 @@ pub const DARK: f32 = 0.3;
 /// Chosen on that one photo, and the line means over the evaluation set
 /// swing with it (docs/benchmarks.md: with linking, 0.06–0.20 gave roof
 /// means of 1.05–1.76 % of length); plain edges keep every piece, since a
-/// sketch's strokes are short.
+/// sketch's strokes are short. Over the real set and synthetic seed 1
+/// together (2026-12-17, commit a3fd62c) at 0.05 / 0.1 / 0.2: both wheels
+/// within the targets 168 / 170 / 169 of 279, roof / belt / rocker within
+/// 1.5 % 98 / 97 / 97, 102 / 106 / 103, 133 / 136 / 132 of 230, swaps 49
+/// / 43 / 47; the real set's belt 4 / 5 / 4 and rocker 5 / 4 / 4 of 6.
 pub const TEXTURE_PIECE: f64 = 0.1;
 
 /// Pieces of different chains whose ends are at most this far apart (px at
@@ -50,7 +55,12 @@ pub const MIN_CURVE_COVERAGE: f64 = 0.2;
 pub const JOINT_SNAP: f64 = 0.05;
 
 /// Largest over smallest tyre radius of one car: a side view shows both at
-/// one size, a view 15° off (the orchard photo) about 10 % apart.
+/// one size, a view 15° off (the orchard photo) about 10 % apart. Over the
+/// real set and synthetic seed 1 (2026-12-17, commit a3fd62c) at 1.05 /
+/// 1.1 / 1.2: both wheels within the targets 168 / 170 / 169 of 279,
+/// belt 107 / 106 / 106 and rocker 137 / 136 / 136 of 230, swaps 42 / 43 /
+/// 44; the real set keeps all six wheels at 1.05 and 1.1 and loses one at
+/// 1.2 (5 of 6).
 pub(crate) const TYRE_RATIO: f64 = 1.1;
 
 /// Height of a wheel arch's top above the wheel centre, in tyre radii:
