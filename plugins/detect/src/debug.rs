@@ -19,6 +19,42 @@ use crate::raster::Rgbf;
 use crate::register::Deformation;
 use crate::select::PointIndex;
 
+/// Write `img` as `dir/name` through a temp file beside it. The temp's
+/// name is unpredictable (process, time, a counter; the host's
+/// `.restyle-<pid>-…tmp` pattern, so its stale-temp sweep knows it) and it
+/// is created exclusively, which never follows a link planted there; the
+/// rename then replaces `name` itself, never what a link there points to.
+fn write_new(dir: &Path, name: &str, img: &image::RgbaImage) -> Result<(), String> {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let tmp = dir.join(format!(
+        ".restyle-{}-{nanos:08x}{n}-{name}.tmp",
+        std::process::id()
+    ));
+    let result = (|| {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| e.to_string())?;
+        let mut out = std::io::BufWriter::new(file);
+        img.write_to(&mut out, image::ImageFormat::Png)
+            .map_err(|e| e.to_string())?;
+        out.flush().map_err(|e| e.to_string())?;
+        drop(out);
+        std::fs::rename(&tmp, dir.join(name)).map_err(|e| e.to_string())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 /// Where stage images go, if anywhere.
 pub struct Debug {
     dir: Option<PathBuf>,
@@ -152,18 +188,12 @@ impl Debug {
     fn save(&self, name: &str, c: Canvas) {
         let Some(dir) = &self.dir else { return };
         let path = dir.join(name);
-        let tmp = dir.join(format!(".{name}.tmp"));
         let (w, h) = (c.0.width(), c.0.height());
         let rgba = c.0.data().to_vec();
-        let res = image::RgbaImage::from_raw(w, h, rgba)
+        let written = image::RgbaImage::from_raw(w, h, rgba)
             .ok_or_else(|| "buffer size".to_string())
-            .and_then(|img| {
-                img.save_with_format(&tmp, image::ImageFormat::Png)
-                    .map_err(|e| e.to_string())
-            })
-            .and_then(|_| std::fs::rename(&tmp, &path).map_err(|e| e.to_string()));
-        if let Err(e) = res {
-            let _ = std::fs::remove_file(&tmp);
+            .and_then(|img| write_new(dir, name, &img));
+        if let Err(e) = written {
             self.errors.borrow_mut().push(format!(
                 "debug images: cannot write {}: {e}",
                 path.display()
@@ -290,5 +320,37 @@ impl Debug {
             c.dot([p[0] / scale, p[1] / scale], 6.0, Color::BLACK);
         }
         self.save("6-curves.png", c);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn a_stage_image_never_writes_through_a_planted_link() {
+        let dir = std::env::temp_dir().join(format!("restyle-debug-links-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let victim = dir.join("victim.txt");
+        std::fs::write(&victim, "keep me").unwrap();
+        // Links where the old fixed temp name was and at the image's own
+        // name, both at the victim.
+        std::os::unix::fs::symlink(&victim, dir.join(".1-edges.png.tmp")).unwrap();
+        std::os::unix::fs::symlink(&victim, dir.join("1-edges.png")).unwrap();
+        let img = image::RgbaImage::from_pixel(4, 3, image::Rgba([9, 8, 7, 255]));
+        write_new(&dir, "1-edges.png", &img).unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+        let written = dir.join("1-edges.png");
+        assert!(!written.symlink_metadata().unwrap().file_type().is_symlink());
+        assert_eq!(image::open(&written).unwrap().to_rgba8(), img);
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".restyle-"))
+            .collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
