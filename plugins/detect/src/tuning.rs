@@ -12,7 +12,13 @@
 /// ε of the log-brightness edges used first on a dark picture.
 pub const LOG_EPSILON: f32 = 0.1;
 
-/// Mean brightness (0..1) below which a picture counts as dark.
+/// Mean brightness (0..1) below which a picture counts as dark (log
+/// edges first; a brighter picture gets them as a second try when plain
+/// edges find no wheel pair). Over the real set and synthetic seed 1
+/// (2026-12-17, commit 289bd2c) at 0.2 / 0.3 / 0.4: both wheels within the
+/// targets 172 / 170 / 166 of 279, all targets 68 / 66 / 64; the real set
+/// the same at each. 0.2 is not adopted on a gain of 2 pictures of one
+/// set, unchecked on seed 2.
 pub const DARK: f32 = 0.3;
 
 /// On log-brightness edges, merged pieces shorter than this fraction of
@@ -40,7 +46,11 @@ pub const LINK_GAP: f64 = 6.0;
 pub const LINK_TURN: f64 = 0.5;
 
 /// A template curve with less of its length on image edges than this is
-/// reported as not found instead of returned.
+/// reported as not found instead of returned. Over the real set and
+/// synthetic seed 1 (2026-12-17, commit 289bd2c) at 0.1 / 0.2 / 0.3: both
+/// wheels within the targets 170 at each, roof / belt / rocker within
+/// 1.5 % 98 / 97 / 97, 106 / 106 / 104, 136 / 136 / 135 of 230, key points
+/// 6.65 / 6.71 / 6.86 % L; the real set the same at each.
 pub const MIN_CURVE_COVERAGE: f64 = 0.2;
 
 /// How far (× the curve's chord) a found curve's end may move onto the key
