@@ -960,6 +960,23 @@ pub(crate) mod tests {
 
     /// A red upright cylinder with a domed shoulder on white, the way a
     /// product shot of a gas cylinder looks, 300 × 800.
+    /// A `w` × `h` picture, `colour` where `inside` (pixel centres), white
+    /// elsewhere.
+    fn filled(w: u32, h: u32, colour: [u8; 3], inside: impl Fn(f64, f64) -> bool) -> Image {
+        let mut px = Vec::with_capacity((w * h * 3) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let c = if inside(x as f64 + 0.5, y as f64 + 0.5) {
+                    colour
+                } else {
+                    [255, 255, 255]
+                };
+                px.extend_from_slice(&c);
+            }
+        }
+        Image::new(w, h, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+    }
+
     fn cylinder() -> Image {
         let (w, h) = (300u32, 800u32);
         let inside = |x: f64, y: f64| {
@@ -976,18 +993,7 @@ pub(crate) mod tests {
             let dome = ((x - cx) / a).powi(2) + ((y - top) / b).powi(2) <= 1.0;
             dome || ((110.0..=190.0).contains(&x) && y >= 60.0)
         };
-        let mut px = Vec::with_capacity((w * h * 3) as usize);
-        for y in 0..h {
-            for x in 0..w {
-                let c = if inside(x as f64 + 0.5, y as f64 + 0.5) {
-                    [200, 40, 30]
-                } else {
-                    [255, 255, 255]
-                };
-                px.extend_from_slice(&c);
-            }
-        }
-        Image::new(w, h, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+        filled(w, h, [200, 40, 30], inside)
     }
 
     #[test]
@@ -1319,18 +1325,7 @@ pub(crate) mod tests {
             let cx = x.clamp(l + rc, r - rc);
             (x - cx).hypot(y - cy) <= rc
         };
-        let mut px = Vec::with_capacity((w * h * 3) as usize);
-        for y in 0..h {
-            for x in 0..w {
-                let c = if inside(x as f64 + 0.5, y as f64 + 0.5) {
-                    [170, 130, 80]
-                } else {
-                    [255, 255, 255]
-                };
-                px.extend_from_slice(&c);
-            }
-        }
-        Image::new(w, h, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+        filled(w, h, [170, 130, 80], inside)
     }
 
     #[test]
@@ -1510,19 +1505,22 @@ pub(crate) mod tests {
         // small cut-out whose every line is its alpha's outline.
         let (w, h) = (big.width() as usize, big.height() as usize);
         let ink: Vec<u8> = px.chunks(3).map(|p| 255 - p[0].min(p[1])).collect();
-        let grow = |v: &[u8], step: usize, n: usize, len: usize| -> Vec<u8> {
-            (0..v.len())
-                .map(|i| {
-                    let (line, at) = ((i / step) / len * len * step + i % step, (i / step) % len);
-                    (at.saturating_sub(7)..(at + 8).min(len))
-                        .map(|k| v[line + k * step])
+        // Grow by 7 px: the largest value within 7 px along rows, then
+        // along columns.
+        let grow = |v: &[u8], at: &dyn Fn(usize, usize) -> usize, lines: usize, len: usize| {
+            let mut out = v.to_vec();
+            for line in 0..lines {
+                for k in 0..len {
+                    out[at(line, k)] = (k.saturating_sub(7)..(k + 8).min(len))
+                        .map(|j| v[at(line, j)])
                         .max()
-                        .unwrap_or(0)
-                        .max(v[i] * u8::from(n > 0))
-                })
-                .collect()
+                        .unwrap_or(0);
+                }
+            }
+            out
         };
-        let ink = grow(&grow(&ink, 1, 1, w), w, 1, h);
+        let rows = grow(&ink, &|y, x| y * w + x, h, w);
+        let ink = grow(&rows, &|x, y| y * w + x, w, h);
         let rgba = image::RgbaImage::from_fn(w as u32, h as u32, |x, y| {
             image::Rgba([0, 0, 0, ink[y as usize * w + x as usize]])
         });

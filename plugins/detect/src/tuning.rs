@@ -114,8 +114,10 @@ pub const TEMPLATE_MARGIN: f64 = 0.05;
 /// chamfer distance when the two facings are weighed
 /// ([`crate::place::Fit::facing_cost`]; the costs of every wheeled
 /// template are summed per facing, so the templates vote). Over the
-/// pictures whose wheels were found (`FACING_DUMP`-style trace of both
-/// placements, docs/benchmarks.md), wrong facings at 0 / 0.5 / 1 / 2:
+/// pictures whose wheels were found (a trace of both placements' chamfer
+/// and coverage written by temporary code, not in the repo, and weighed
+/// offline; `detect-eval`'s swap count reproduces the chosen value's
+/// result, docs/benchmarks.md), wrong facings at 0 / 0.5 / 1 / 2:
 /// synthetic seed 1 46 / 35 / 59 / 89 of 250, seed 2 (held out, not used
 /// to choose) 35 / 38 / 55 / 90 of 220, real set 1 / 0 / 0 / 3 of 6. The
 /// cue before — the highest edges' side of the wheelbase's middle, then
