@@ -5,35 +5,16 @@
 //! image border stay where they are. Afterwards each curve's `source`
 //! becomes its `target`, so a chain can warp again.
 //!
-//! ## How the parts fit
-//! 1. [`correspondence`] pairs each target-curve point with the source point
-//!    it comes from (normalised arc length; the paper's eq. 1 for
-//!    `solver=paper`).
-//! 2. [`mesh`] lays the irregular rectilinear grid over the output image,
-//!    with extra lines where curve points crowd.
-//! 3. [`solve`] finds the inverse map F: output → source at the grid nodes:
-//!    smooth (harmonic or bi-Laplacian) and passing through every pair, by
-//!    sparse Cholesky; [`backsolve`] is its single-precision triangular
-//!    solve. [`paper`] is the paper's own scheme (node-snapped
-//!    constraints, banded LU), kept as the reference.
-//! 4. [`resample`] evaluates F per pixel and reads the source image there,
-//!    and counts fold-overs.
-//! 5. [`warp`] ties them together; [`WarpPlugin`] is the exported plugin.
-//! 6. [`preview`] is the map service for live previews: the forward map,
-//!    factored once for the source curves, re-solved per target edit.
-//!
-//! [`scene`] holds the synthetic scenes and metrics the tests and the
-//! benchmark (`cargo run --release -p restyle-warp --bin warp-bench`) share.
+//! The engine is the [`restyle_warp_solver`] library (pairs, mesh, solve,
+//! resample, preview maps), re-exported here under the same module names;
+//! this crate adds the filter's descriptor, the [`WarpPlugin`] that is
+//! exported, and the preview map service handed to the host. The solver is
+//! a crate of its own so other plugins (`sketch`) can link it: a library
+//! that exports a plugin cannot be linked into another plugin.
 
-pub mod backsolve;
-pub mod correspondence;
-pub mod mesh;
-pub mod paper;
-pub mod preview;
-pub mod resample;
-pub mod scene;
-pub mod solve;
-pub mod warp;
+pub use restyle_warp_solver::{
+    backsolve, correspondence, mesh, paper, preview, resample, scene, solve, warp,
+};
 
 #[cfg(test)]
 mod tests;
