@@ -24,7 +24,88 @@ pub struct FilterDescriptor {
     /// Parameters, in display order.
     #[serde(default)]
     pub params: Vec<ParamSpec>,
+    /// Extra inputs besides the main document (a second image and its
+    /// curves), in display order. Absent in older plugins' JSON: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inputs: Vec<InputSpec>,
 }
+
+/// An extra input a filter takes, as OpenFX declares input clips: the host
+/// reads the file (with the main input's limits and checks) and hands it to
+/// the filter in `doc.aux` under this id; plugins never open files.
+///
+/// On the command line it is given as `ID=PATH` and its curves as
+/// `ID_curves=PATH`; in a pipeline step by the same keys, relative to the
+/// pipeline file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InputSpec {
+    /// Stable id (`sketch`): the CLI and pipeline key, and the name in
+    /// `doc.aux`. Never renamed.
+    pub id: String,
+    /// Human name.
+    pub label: String,
+    /// What it is for.
+    #[serde(default)]
+    pub doc: String,
+    /// A run without it is refused before any work.
+    #[serde(default)]
+    pub required: bool,
+    /// Whether the filter wants curves with the image (`ID_curves=FILE`).
+    #[serde(default)]
+    pub curves: Requirement,
+}
+
+/// Whether something may, must or must not be given.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Requirement {
+    /// Not taken: giving it is an error.
+    #[default]
+    None,
+    /// Taken when given.
+    Optional,
+    /// Must be given.
+    Required,
+}
+
+impl InputSpec {
+    /// A required image input without curves.
+    pub fn new(id: impl Into<String>, label: impl Into<String>) -> Self {
+        Self {
+            id: id.into(),
+            label: label.into(),
+            doc: String::new(),
+            required: true,
+            curves: Requirement::None,
+        }
+    }
+
+    /// Set the doc text.
+    pub fn doc(mut self, doc: impl Into<String>) -> Self {
+        self.doc = doc.into();
+        self
+    }
+
+    /// Make the input optional.
+    pub fn optional(mut self) -> Self {
+        self.required = false;
+        self
+    }
+
+    /// Say whether curves come with the image.
+    pub fn curves(mut self, r: Requirement) -> Self {
+        self.curves = r;
+        self
+    }
+
+    /// The key its curves file is given by: `ID_curves`.
+    pub fn curves_key(&self) -> String {
+        format!("{}{CURVES_SUFFIX}", self.id)
+    }
+}
+
+/// What an input's curves key ends with (`sketch_curves`).
+pub const CURVES_SUFFIX: &str = "_curves";
 
 impl FilterDescriptor {
     /// A descriptor with no parameters yet.
@@ -34,6 +115,7 @@ impl FilterDescriptor {
             label: label.into(),
             doc: doc.into(),
             params: Vec::new(),
+            inputs: Vec::new(),
         }
     }
 
@@ -43,9 +125,64 @@ impl FilterDescriptor {
         self
     }
 
+    /// Add an extra input (builder style).
+    pub fn input(mut self, i: InputSpec) -> Self {
+        self.inputs.push(i);
+        self
+    }
+
+    /// The input this key names: its id (`sketch`, the image) or its
+    /// curves key (`sketch_curves`). The bool is true for the curves.
+    pub fn find_input(&self, key: &str) -> Option<(&InputSpec, bool)> {
+        self.inputs.iter().find_map(|i| {
+            if i.id == key {
+                Some((i, false))
+            } else if i.curves != Requirement::None && i.curves_key() == key {
+                Some((i, true))
+            } else {
+                None
+            }
+        })
+    }
+
     /// The parameter with this key.
     pub fn find(&self, key: &str) -> Option<&ParamSpec> {
         self.params.iter().find(|p| p.key == key)
+    }
+
+    /// Whether the declared inputs can be told apart from the parameters:
+    /// ids non-empty (letters, digits, `_`, `.`, `-`), unique, and no input
+    /// key (`ID`, `ID_curves`) equal to a parameter key or to the pipeline
+    /// step's own `filter` and `enabled`.
+    pub fn check_inputs(&self) -> Result<(), String> {
+        let mut keys: Vec<String> = Vec::new();
+        for i in &self.inputs {
+            let ok = !i.id.is_empty()
+                && i.id
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "_.-".contains(c));
+            if !ok {
+                return Err(format!(
+                    "filter \"{}\": input id \"{}\" must be letters, digits, _ . or -",
+                    self.id, i.id
+                ));
+            }
+            let mut own = vec![i.id.clone()];
+            if i.curves != Requirement::None {
+                own.push(i.curves_key());
+            }
+            for k in own {
+                if keys.contains(&k) || self.find(&k).is_some() || k == "filter" || k == "enabled" {
+                    return Err(format!(
+                        "filter \"{}\": input key \"{k}\" is also a parameter, another \
+                         input or a pipeline key",
+                        self.id
+                    ));
+                }
+                keys.push(k);
+            }
+        }
+        Ok(())
     }
 
     /// One line per parameter: `key (type range, default ...)`.
@@ -516,6 +653,35 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inputs_are_optional_in_json_and_clashes_are_refused() {
+        // A descriptor from a plugin built before inputs existed.
+        let old: FilterDescriptor =
+            serde_json::from_str(r#"{"id":"old","label":"Old","params":[]}"#).unwrap();
+        assert!(old.inputs.is_empty() && old.check_inputs().is_ok());
+        assert!(!serde_json::to_string(&old).unwrap().contains("inputs"));
+        // One from a newer sdk, with a field this one does not know.
+        let new: FilterDescriptor = serde_json::from_str(
+            r#"{"id":"n","label":"N","inputs":[{"id":"sketch","label":"S","required":true,
+                "curves":"optional","colour_space":"srgb"}]}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            new.find_input("sketch_curves")
+                .map(|(i, c)| (i.id.as_str(), c)),
+            Some(("sketch", true))
+        );
+        assert!(new.find_input("x_curves").is_none());
+        let clash = FilterDescriptor::new("c", "C", "")
+            .param(ParamSpec::float("sketch_curves", "X", 0.0, 0.0, 1.0))
+            .input(InputSpec::new("sketch", "S").curves(Requirement::Optional));
+        assert!(clash.check_inputs().unwrap_err().contains("sketch_curves"));
+        let bad = FilterDescriptor::new("c", "C", "").input(InputSpec::new("a b", "S"));
+        assert!(bad.check_inputs().is_err());
+        let twice = FilterDescriptor::new("c", "C", "").input(InputSpec::new("enabled", "S"));
+        assert!(twice.check_inputs().is_err());
+    }
 
     fn desc() -> FilterDescriptor {
         FilterDescriptor::new("demo", "Demo", "")

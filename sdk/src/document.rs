@@ -12,6 +12,8 @@ pub struct AuxInput {
     pub image: Option<Image>,
     /// Its curves.
     pub curves: Vec<Curve>,
+    /// The meta of its curves file (`detect`'s wheels, ...), as read.
+    pub meta: Map<String, Value>,
 }
 
 /// What a filter receives and returns: GIMP-like, a document in, a document out.

@@ -271,6 +271,7 @@ impl From<Document> for FfiDocument {
                     image: a.image.map(FfiImage::from).into(),
                     curves_json: serde_json::to_string(&CurvesFile {
                         curves: a.curves,
+                        meta: a.meta,
                         ..Default::default()
                     })
                     .expect("curves always serialise")
@@ -293,10 +294,16 @@ impl TryFrom<FfiDocument> for Document {
                 Some(i) => Some(Image::try_from(i).map_err(|e| format!("aux \"{name}\": {e}"))?),
                 None => None,
             };
-            let curves = CurvesFile::from_json(&a.curves_json)
-                .map_err(|e| format!("aux \"{name}\" curves: {e}"))?
-                .curves;
-            aux.push((name, AuxInput { image, curves }));
+            let file = CurvesFile::from_json(&a.curves_json)
+                .map_err(|e| format!("aux \"{name}\" curves: {e}"))?;
+            aux.push((
+                name,
+                AuxInput {
+                    image,
+                    curves: file.curves,
+                    meta: file.meta,
+                },
+            ));
         }
         crate::curves::check_limits(&ann.curves, image.width(), image.height())
             .map_err(|e| format!("curves: {e}"))?;
@@ -383,6 +390,7 @@ mod tests {
             AuxInput {
                 image: Some(Image::blank(1, 1, ColorLayout::Gray, 8)),
                 curves: vec![],
+                meta: serde_json::from_str(r#"{"wheels":[1]}"#).unwrap(),
             },
         ));
         let back = Document::try_from(FfiDocument::from(doc.clone())).unwrap();

@@ -58,7 +58,9 @@ pub mod template;
 pub mod mutate;
 
 pub use curves::{Curve, CurvesFile};
-pub use descriptor::{FilterDescriptor, GivenValue, ParamKind, ParamSpec, Params};
+pub use descriptor::{
+    FilterDescriptor, GivenValue, InputSpec, ParamKind, ParamSpec, Params, Requirement,
+};
 pub use document::{AuxInput, Document};
 pub use ffi::ABI_VERSION;
 pub use geometry::{BezierChain, CubicBezier, Point};
