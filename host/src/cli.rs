@@ -101,6 +101,10 @@ enum Command {
         /// Fail a file when no curves come out (detect found nothing).
         #[arg(long)]
         require_curves: bool,
+        /// A filter's declared input for every step that takes it, over the
+        /// pipeline file's (`sketch=SKETCH.png`, `sketch_curves=S.json`).
+        #[arg(long = "input", value_name = "ID=FILE")]
+        inputs_given: Vec<String>,
     },
     /// Run a pipeline over many images (files or folders) in parallel.
     Batch {
@@ -125,6 +129,10 @@ enum Command {
         /// Worker threads (default: one per core).
         #[arg(short, long, default_value_t = 0)]
         jobs: usize,
+        /// A filter's declared input shared by every file (`sketch=SKETCH.png`),
+        /// over the pipeline file's.
+        #[arg(long = "input", value_name = "ID=FILE")]
+        inputs_given: Vec<String>,
     },
 }
 
@@ -260,6 +268,7 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             };
             let mut plan = single_step(&reg, &filter, &params)?;
             plan.require_curves |= require_curves;
+            plan.check_inputs(&reg)?;
             let files = JobFiles {
                 input,
                 output,
@@ -276,10 +285,12 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             curves,
             save_curves,
             require_curves,
+            inputs_given: given,
         } => {
             let reg = load_registry(v);
             let mut plan = read_pipeline(&pipeline, &reg)?;
             plan.require_curves |= require_curves;
+            give_inputs(&mut plan, &reg, &given)?;
             let files = JobFiles {
                 input,
                 output,
@@ -297,10 +308,12 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             save_curves,
             jobs,
             require_curves,
+            inputs_given: given,
         } => {
             let reg = load_registry(v);
             let mut plan = read_pipeline(&pipeline, &reg)?;
             plan.require_curves |= require_curves;
+            give_inputs(&mut plan, &reg, &given)?;
             let opts = BatchOptions {
                 out_dir: output,
                 curves_dir,
@@ -347,6 +360,20 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             })
         }
     }
+}
+
+/// `--input ID=FILE` arguments into the plan's steps, then the plan's
+/// inputs checked: a missing required one is refused before any work.
+fn give_inputs(plan: &mut Plan, reg: &Registry, given: &[String]) -> Result<()> {
+    for g in given {
+        let (k, p) = g.split_once('=').ok_or_else(|| {
+            Error::Usage(format!(
+                "--input {g}: expected ID=FILE (see restyle apply FILTER --help for a filter's inputs)"
+            ))
+        })?;
+        plan.give_input(reg, k.trim(), std::path::Path::new(p))?;
+    }
+    plan.check_inputs(reg)
 }
 
 /// The window is its own executable, so the command line stays small and

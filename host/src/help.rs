@@ -1,7 +1,7 @@
 //! Text generated from filter descriptors: `apply FILTER --help` and the
 //! `plugins` listing.
 
-use restyle_sdk::descriptor::ParamKind;
+use restyle_sdk::descriptor::{ParamKind, Requirement};
 use restyle_sdk::{FilterDescriptor, ParamSpec};
 
 use crate::registry::Registry;
@@ -85,10 +85,49 @@ pub fn filter_help(d: &FilterDescriptor) -> String {
         s.push_str(d.doc.trim_end());
         s.push('\n');
     }
+    let inputs: String = d
+        .inputs
+        .iter()
+        .map(|i| {
+            let mut one = format!("{}=FILE", i.id);
+            match i.curves {
+                Requirement::Required => one.push_str(&format!(" {}=FILE", i.curves_key())),
+                Requirement::Optional => one.push_str(&format!(" [{}=FILE]", i.curves_key())),
+                Requirement::None => {}
+            }
+            if i.required {
+                format!(" {one}")
+            } else {
+                format!(" [{one}]")
+            }
+        })
+        .collect();
     s.push_str(&format!(
-        "\nUsage: restyle apply {} IN -o OUT [--curves FILE] [--save-curves FILE] [key=value ...]\n",
+        "\nUsage: restyle apply {} IN -o OUT [--curves FILE] [--save-curves FILE]{inputs} [key=value ...]\n",
         d.id
     ));
+    if !d.inputs.is_empty() {
+        s.push_str("\nInputs (a pipeline step takes the same keys, paths relative to the file):\n");
+        for i in &d.inputs {
+            let need = if i.required { "required" } else { "optional" };
+            s.push_str(&format!("  {}=<path>  {} ({need})\n", i.id, i.label));
+            if !i.doc.is_empty() {
+                s.push_str(&format!("        {}\n", i.doc));
+            }
+            match i.curves {
+                Requirement::None => {}
+                r => s.push_str(&format!(
+                    "  {}=<path>  its curves file ({})\n",
+                    i.curves_key(),
+                    if r == Requirement::Required {
+                        "required"
+                    } else {
+                        "optional"
+                    }
+                )),
+            }
+        }
+    }
     if d.params.is_empty() {
         s.push_str("\nThis filter takes no parameters.\n");
         return s;
@@ -115,6 +154,10 @@ pub fn plugins_text(reg: &Registry) -> String {
         ));
         for f in &p.filters {
             s.push_str(&format!("  {:<12} {}\n", f.id, f.label));
+            for i in &f.inputs {
+                let need = if i.required { "required" } else { "optional" };
+                s.push_str(&format!("      input {} ({need}): {}\n", i.id, i.label));
+            }
             for prm in &f.params {
                 s.push_str(&format!("      {}\n", prm.summary()));
             }

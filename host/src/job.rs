@@ -11,7 +11,7 @@ use crate::curves_file::{prepare_curves, read_curves};
 use crate::error::{Error, Result};
 use crate::files::{commit_all, ensure_parent, refuse_overwriting_inputs, same_file};
 use crate::imageio::{is_image_path, output_format, prepare_image, read_image};
-use crate::pipeline::Plan;
+use crate::pipeline::{LoadedInputs, Plan};
 use crate::registry::Registry;
 use crate::services::{Services, level};
 
@@ -55,10 +55,27 @@ impl JobFiles {
 }
 
 /// Read, run the plan, write. Nothing is written unless every step worked.
+/// The steps' declared inputs are checked and read first, so a missing or
+/// broken one stops the job before any work.
 pub fn run_job(
     plan: &Plan,
     registry: &Registry,
     files: &JobFiles,
+    make_services: &dyn Fn(&str) -> Services,
+) -> Result<Document> {
+    files.check(plan)?;
+    plan.check_inputs(registry)?;
+    let inputs = plan.load_inputs()?;
+    run_job_with(plan, registry, files, &inputs, make_services)
+}
+
+/// [`run_job`] with the steps' inputs already read (a batch reads them
+/// once for all its files).
+pub fn run_job_with(
+    plan: &Plan,
+    registry: &Registry,
+    files: &JobFiles,
+    inputs: &LoadedInputs,
     make_services: &dyn Fn(&str) -> Services,
 ) -> Result<Document> {
     files.check(plan)?;
@@ -78,7 +95,7 @@ pub fn run_job(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let doc = plan.run(registry, doc, &label, make_services)?;
+    let doc = plan.run_with(registry, doc, inputs, &label, make_services)?;
     // Asked to stop after the last filter's last check: still nothing is
     // written, and the run says it was cancelled.
     if make_services(&label).is_cancelled() {
@@ -251,6 +268,10 @@ pub fn run_batch(
             )));
         }
     }
+    // Shared inputs (a sketch for every file) are checked and read once,
+    // before any file: a broken one fails the batch, not each file.
+    plan.check_inputs(registry)?;
+    let shared = plan.load_inputs()?;
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| Error::io(&opts.out_dir, e))?;
 
     let pool = rayon::ThreadPoolBuilder::new()
@@ -269,7 +290,7 @@ pub fn run_batch(
                 let make = |label: &str| frontend.services(label);
                 // A bug in the host must not end the other files either.
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_job(plan, registry, &files, &make)
+                    run_job_with(plan, registry, &files, &shared, &make)
                 }));
                 let r = match r {
                     Ok(Ok(doc)) => Outcome::Done {

@@ -19,6 +19,8 @@
 //!   plugin's error or panic into an [`Error`].
 //! - [`imageio`] and [`curves_file`] read and write the document's two
 //!   halves; every write goes through [`files`] (atomic, never over an input).
+//!   [`inputs`] reads the extra inputs filters declare (a sketch and its
+//!   curves) the same way, into each step's `doc.aux`.
 //! - [`pipeline`] checks `key=value` arguments and pipeline files against the
 //!   filters' descriptors into a [`pipeline::Plan`] before any work starts;
 //!   [`job`] runs a plan on one file or, in parallel, on many.
@@ -33,6 +35,7 @@ pub mod error;
 pub mod files;
 pub mod help;
 pub mod imageio;
+pub mod inputs;
 pub mod job;
 pub mod pipeline;
 pub mod registry;

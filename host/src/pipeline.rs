@@ -7,6 +7,10 @@
 //! line_width = 3.0
 //! ```
 //!
+//! A filter's declared inputs are given in its step by the same keys as on
+//! the command line (`sketch = "sketch.png"`, `sketch_curves = "..."`),
+//! paths relative to the pipeline file.
+//!
 //! A step with `enabled = false` is kept (the window toggles steps) but not
 //! run. [`Plan::to_toml`] writes a plan back; reading what it wrote gives
 //! the same plan, so a chain saved from the window runs unchanged with
@@ -15,10 +19,11 @@
 use std::path::Path;
 
 use restyle_sdk::descriptor::GivenValue;
-use restyle_sdk::{Document, Params};
+use restyle_sdk::{AuxInput, Document, Params};
 use serde_json::Value;
 
 use crate::error::{Error, Result};
+use crate::inputs::{GivenInputs, give};
 use crate::registry::Registry;
 use crate::services::Services;
 
@@ -31,6 +36,8 @@ pub struct Step {
     pub params: Params,
     /// Whether the step runs (`enabled = false` in a file skips it).
     pub enabled: bool,
+    /// The files given for the filter's declared inputs.
+    pub inputs: GivenInputs,
 }
 
 /// A checked pipeline, ready to run on any number of documents.
@@ -61,6 +68,7 @@ pub const ENABLED: &str = "enabled";
 pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result<Plan> {
     let (_, desc) = registry.find(filter)?;
     let mut given = Vec::new();
+    let mut inputs = GivenInputs::new();
     for a in args {
         let (k, v) = a.split_once('=').ok_or_else(|| {
             Error::Param(format!(
@@ -68,7 +76,9 @@ pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result
                 desc.valid_keys()
             ))
         })?;
-        given.push((k.trim(), GivenValue::Text(v)));
+        if !give(desc, &mut inputs, k.trim(), Path::new(v)) {
+            given.push((k.trim(), GivenValue::Text(v)));
+        }
     }
     let params = desc
         .resolve(given)
@@ -82,6 +92,7 @@ pub fn single_step(registry: &Registry, filter: &str, args: &[String]) -> Result
             filter: filter.to_owned(),
             params,
             enabled: true,
+            inputs,
         }],
     })
 }
@@ -114,7 +125,8 @@ pub const MAX_PIPELINE_FILE: u64 = 1 << 20;
 /// Read a pipeline file and check every step against the loaded filters.
 pub fn read_pipeline(path: &Path, registry: &Registry) -> Result<Plan> {
     let text = crate::files::read_text_capped(path, MAX_PIPELINE_FILE, "pipeline file")?;
-    let mut plan = parse_pipeline(&text, registry).map_err(|message| Error::Pipeline {
+    let base = path.parent().unwrap_or(Path::new(""));
+    let mut plan = parse_pipeline_in(&text, registry, base).map_err(|message| Error::Pipeline {
         path: path.to_owned(),
         message,
     })?;
@@ -123,7 +135,18 @@ pub fn read_pipeline(path: &Path, registry: &Registry) -> Result<Plan> {
 }
 
 /// Check pipeline text; errors name the step number (from 1) and the key.
+/// Input paths in it are taken as given (relative to the working folder).
 pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Plan, String> {
+    parse_pipeline_in(text, registry, Path::new(""))
+}
+
+/// [`parse_pipeline`] with relative input paths taken from `base` (the
+/// pipeline file's folder).
+pub fn parse_pipeline_in(
+    text: &str,
+    registry: &Registry,
+    base: &Path,
+) -> std::result::Result<Plan, String> {
     // Editors on Windows start UTF-8 files with a byte-order mark.
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
@@ -182,10 +205,20 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
             }
         };
         let mut values = Vec::new();
+        let mut inputs = GivenInputs::new();
         for (k, v) in t
             .iter()
             .filter(|(k, _)| k.as_str() != "filter" && k.as_str() != ENABLED)
         {
+            if desc.find_input(k).is_some() {
+                let toml::Value::String(p) = v else {
+                    return Err(format!(
+                        "step {n} ({filter}), key \"{k}\": expected a file path (a string)"
+                    ));
+                };
+                give(desc, &mut inputs, k, &base.join(p));
+                continue;
+            }
             let json = toml_to_json(v).ok_or_else(|| {
                 format!("step {n} ({filter}), key \"{k}\": expected a number, bool or string")
             })?;
@@ -198,6 +231,7 @@ pub fn parse_pipeline(text: &str, registry: &Registry) -> std::result::Result<Pl
             filter: filter.to_owned(),
             params,
             enabled,
+            inputs,
         });
     }
     Ok(plan)
@@ -211,6 +245,7 @@ impl Plan {
     pub fn files_read(&self) -> Vec<std::path::PathBuf> {
         let mut out: Vec<std::path::PathBuf> = self.source.iter().cloned().collect();
         for step in &self.steps {
+            out.extend(crate::inputs::paths(&step.inputs).map(Path::to_owned));
             for v in step.params.0.values() {
                 if let Some(s) = v.as_str() {
                     out.extend(
@@ -253,6 +288,15 @@ impl Plan {
                         t.insert(k.clone(), v);
                     }
                 }
+                for (id, f) in &s.inputs {
+                    if let Some(p) = &f.image {
+                        t.insert(id.clone(), p.display().to_string().into());
+                    }
+                    if let Some(p) = &f.curves {
+                        let key = format!("{id}{}", restyle_sdk::descriptor::CURVES_SUFFIX);
+                        t.insert(key, p.display().to_string().into());
+                    }
+                }
                 toml::Value::Table(t)
             })
             .collect();
@@ -260,14 +304,86 @@ impl Plan {
         toml::to_string(&top).expect("a table of plain values serialises")
     }
 
-    /// Run every step in order on a document.
-    ///
-    /// `label` names the document in log lines; `make_services` builds the
-    /// services for each step (so the caller decides on progress display).
+    /// Check every enabled step's inputs against its filter's descriptor
+    /// (required inputs given, curves with their image); the error names
+    /// the step when there are several.
+    pub fn check_inputs(&self, registry: &Registry) -> Result<()> {
+        let many = self.steps.len() > 1;
+        for (i, step) in self.steps.iter().enumerate().filter(|(_, s)| s.enabled) {
+            let (_, desc) = registry.find(&step.filter)?;
+            crate::inputs::check(desc, &step.inputs).map_err(|m| {
+                let message = if many {
+                    format!("step {} ({}): {m}", i + 1, step.filter)
+                } else {
+                    m
+                };
+                match &self.source {
+                    Some(path) => Error::Pipeline {
+                        path: path.clone(),
+                        message,
+                    },
+                    None => Error::Usage(message),
+                }
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Give `ID=PATH` (or `ID_curves=PATH`) to every step whose filter
+    /// declares that input, over what the pipeline file said (`run` and
+    /// `batch --input`: one shared file for every image). Naming an input
+    /// no step takes is an error.
+    pub fn give_input(&mut self, registry: &Registry, key: &str, path: &Path) -> Result<()> {
+        let mut taken = false;
+        for step in &mut self.steps {
+            let (_, desc) = registry.find(&step.filter)?;
+            taken |= give(desc, &mut step.inputs, key, path);
+        }
+        if taken {
+            Ok(())
+        } else {
+            Err(Error::Usage(format!(
+                "--input {key}=...: no step of this pipeline takes an input \"{key}\""
+            )))
+        }
+    }
+
+    /// Read every enabled step's inputs (images and curves, checked), once:
+    /// a batch shares them over all its files.
+    pub fn load_inputs(&self) -> Result<LoadedInputs> {
+        let mut steps = Vec::new();
+        for step in &self.steps {
+            steps.push(if step.enabled {
+                crate::inputs::load(&step.inputs)?
+            } else {
+                Vec::new()
+            });
+        }
+        Ok(LoadedInputs(steps))
+    }
+
+    /// Run every step in order on a document, reading the steps' inputs
+    /// first ([`Plan::run_with`] takes them read).
     pub fn run(
         &self,
         registry: &Registry,
+        doc: Document,
+        label: &str,
+        make_services: &dyn Fn(&str) -> Services,
+    ) -> Result<Document> {
+        self.run_with(registry, doc, &self.load_inputs()?, label, make_services)
+    }
+
+    /// Run every step in order on a document; each step sees its own
+    /// inputs in `doc.aux`.
+    ///
+    /// `label` names the document in log lines; `make_services` builds the
+    /// services for each step (so the caller decides on progress display).
+    pub fn run_with(
+        &self,
+        registry: &Registry,
         mut doc: Document,
+        inputs: &LoadedInputs,
         label: &str,
         make_services: &dyn Fn(&str) -> Services,
     ) -> Result<Document> {
@@ -282,6 +398,7 @@ impl Plan {
             if services.is_cancelled() {
                 return Err(Error::Cancelled);
             }
+            doc.aux = inputs.0.get(i).cloned().unwrap_or_default();
             doc = registry
                 .apply(&step.filter, doc, &step.params, &services)
                 .map_err(|e| match e {
@@ -299,10 +416,15 @@ impl Plan {
                     },
                     other => other,
                 })?;
+            doc.aux.clear();
         }
         Ok(doc)
     }
 }
+
+/// Every step's inputs, read ([`Plan::load_inputs`]).
+#[derive(Clone, Debug, Default)]
+pub struct LoadedInputs(pub Vec<Vec<(String, AuxInput)>>);
 
 #[cfg(test)]
 mod tests {

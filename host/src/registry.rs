@@ -148,6 +148,9 @@ fn load_one(path: &Path) -> std::result::Result<LoadedPlugin, Rejected> {
             format!("plugin \"{name}\" sent descriptors this host cannot read: {e}"),
         )
     })?;
+    if let Some(e) = filters.iter().find_map(|f| f.check_inputs().err()) {
+        return Err(reject(true, format!("plugin \"{name}\": {e}")));
+    }
     Ok(LoadedPlugin {
         name,
         version,

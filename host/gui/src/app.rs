@@ -14,7 +14,7 @@ use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use restyle_host::curves_file::{read_curves, write_curves};
 use restyle_host::files::refuse_overwriting_inputs;
 use restyle_host::imageio::{read_image, write_image};
-use restyle_host::pipeline::{Plan, Step, parse_pipeline, single_step};
+use restyle_host::pipeline::{Plan, Step, read_pipeline, single_step};
 use restyle_host::registry::{PreviewMap, Registry};
 use restyle_host::templates::TemplateEntry;
 use restyle_sdk::geometry::Point;
@@ -349,17 +349,14 @@ impl RestyleApp {
 
     /// Load a pipeline file as the chain (checked against the filters).
     pub fn load_pipeline(&mut self, path: &Path) {
-        let text = match std::fs::read_to_string(path) {
-            Ok(t) => t,
-            Err(e) => return self.error(format!("{}: {e}", path.display())),
-        };
-        match parse_pipeline(&text, &self.registry) {
+        // Read as `restyle run` reads it: size cap, inputs relative to it.
+        match read_pipeline(path, &self.registry) {
             Ok(plan) => {
                 self.record();
                 self.state.plan = plan;
                 self.selected_step = None;
             }
-            Err(e) => self.error(format!("{}: {e}", path.display())),
+            Err(e) => self.error(e.to_string()),
         }
     }
 
@@ -693,6 +690,7 @@ impl RestyleApp {
                 filter: "warp".into(),
                 params: self.warp_params(),
                 enabled: true,
+                inputs: Vec::new(),
             }],
             ..Plan::default()
         };
