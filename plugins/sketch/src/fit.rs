@@ -68,6 +68,12 @@ impl Affine {
         (a * d - b * c).abs().sqrt()
     }
 
+    /// Whether the map mirrors (a negative determinant).
+    pub fn mirrored(&self) -> bool {
+        let [[a, b], [c, d]] = self.m;
+        a * d - b * c < 0.0
+    }
+
     /// Rotation of the x axis, degrees (counter-clockwise on screen is
     /// negative, as y points down).
     pub fn rotation_deg(&self) -> f64 {
@@ -100,7 +106,29 @@ pub fn sample_pairs(matched: &[Matched]) -> Vec<(Point, Point)> {
 }
 
 /// The least-squares map of the first points of `pairs` onto the second.
+/// A similarity may be mirrored: a sketch facing the other way from the
+/// rendering has its curves in the same semantic direction (a template's
+/// roof line runs from front to rear in both), so the mirrored map is the
+/// one that fits; the better of the two is taken. (An affine map mirrors
+/// by itself.)
 pub fn fit(pairs: &[(Point, Point)], model: Model) -> Result<Affine, String> {
+    let direct = fit_direct(pairs, model)?;
+    if model == Model::Affine {
+        return Ok(direct);
+    }
+    let flip = |p: Point| Point::new(-p.x, p.y);
+    let flipped: Vec<(Point, Point)> = pairs.iter().map(|(r, s)| (flip(*r), *s)).collect();
+    let mut mirror = fit_direct(&flipped, model)?;
+    mirror.m[0][0] = -mirror.m[0][0];
+    mirror.m[1][0] = -mirror.m[1][0];
+    Ok(if residual(pairs, &mirror) < residual(pairs, &direct) {
+        mirror
+    } else {
+        direct
+    })
+}
+
+fn fit_direct(pairs: &[(Point, Point)], model: Model) -> Result<Affine, String> {
     let n = pairs.len() as f64;
     if pairs.is_empty() {
         return Err("no points to fit".into());

@@ -3,13 +3,14 @@
 //! silhouette, compose.
 
 use restyle_sdk::{Curve, Document, Error, Host, Point};
+use restyle_warp_solver::correspondence::Pair;
 use restyle_warp_solver::resample::count_folds;
-use restyle_warp_solver::solve::Smoothness;
+use restyle_warp_solver::solve::{NodeMap, Smoothness};
 use restyle_warp_solver::warp::{Options as WarpOptions, build_pairs, inverse_map};
 use serde_json::json;
 
 use crate::compose::{Layers, Lines, compose};
-use crate::fit::{Model, fit, residual, sample_pairs};
+use crate::fit::{Affine, Model, fit, residual, sample_pairs};
 use crate::matching::{Matched, match_curves};
 use crate::silhouette::{self, Source};
 
@@ -129,9 +130,19 @@ pub fn render(doc: Document, opts: &Options, host: &Host<'_>) -> Result<Document
         smoothness: opts.smoothness,
         ..WarpOptions::default()
     };
-    let (pairs, warnings) = build_pairs(&curves, ws, hs, &wopts)?;
+    let (mut pairs, warnings) = build_pairs(&curves, ws, hs, &wopts)?;
     for w in &warnings {
         host.warn(w);
+    }
+    // Wheels both curves files know (`detect`'s meta.wheels, by axle): each
+    // rendering tyre's outline lands on the sketch's, so the rendering's
+    // wheels fill the sketch's wheels.
+    let wheel_pairs = wheel_pairs(&doc.meta, &sketch.meta, &global);
+    for (_, ps) in &wheel_pairs {
+        pairs.extend(
+            ps.iter()
+                .filter(|p| (0.0..=ws).contains(&p.target.x) && (0.0..=hs).contains(&p.target.y)),
+        );
     }
     let mut map = inverse_map(&pairs, ws, hs, &wopts)?;
     let (fold_cells, _) = count_folds(&map);
@@ -158,8 +169,13 @@ pub fn render(doc: Document, opts: &Options, host: &Host<'_>) -> Result<Document
     let (mask, source) = if doc.image.layout().has_alpha() {
         (None, Source::Alpha)
     } else {
+        // Every sketch curve bounds the product, matched or not.
         let wheels = wheels(&sketch.meta);
-        let chains: Vec<_> = matching.matched.iter().map(|m| m.sketch.clone()).collect();
+        let chains: Vec<_> = sketch
+            .curves
+            .iter()
+            .map(|c| c.target_or_source().clone())
+            .collect();
         let (mask, source) = silhouette::from_curves(&chains, &wheels, w, h, opts.feather);
         (Some(mask), source)
     };
@@ -174,7 +190,21 @@ pub fn render(doc: Document, opts: &Options, host: &Host<'_>) -> Result<Document
         silhouette: mask.as_ref(),
         lines: opts.lines,
     });
-    let worst = largest_distance(&matching.matched, &map, global.scale());
+    let mut per_curve: Vec<(String, f64)> = matching
+        .matched
+        .iter()
+        .map(|m| m.label.clone())
+        .zip(largest_distance(&matching.matched, &map, &global))
+        .collect();
+    for (axle, ps) in &wheel_pairs {
+        let worst = ps
+            .iter()
+            .step_by(4)
+            .map(|p| global.apply(map.eval(p.target)).distance(p.source))
+            .fold(0.0, f64::max);
+        per_curve.push((format!("wheel_{axle}"), worst));
+    }
+    let worst = per_curve.iter().map(|(_, d)| *d).fold(0.0, f64::max);
 
     let mut meta = sketch.meta.clone();
     meta.insert(
@@ -183,6 +213,7 @@ pub fn render(doc: Document, opts: &Options, host: &Host<'_>) -> Result<Document
             "fit": {
                 "model": match opts.fit { Model::Similarity => "similarity", Model::Affine => "affine" },
                 "scale": round(global.scale(), 1e4),
+                "mirrored": global.mirrored(),
                 "rotation_deg": round(global.rotation_deg(), 1e3),
                 "shift": [round(global.t.x, 1e2), round(global.t.y, 1e2)],
                 "matrix": [[round(global.m[0][0], 1e5), round(global.m[0][1], 1e5)],
@@ -190,10 +221,15 @@ pub fn render(doc: Document, opts: &Options, host: &Host<'_>) -> Result<Document
                 "residual_px": round(fit_residual, 1e2),
             },
             "max_curve_distance_px": round(worst, 1e3),
+            "curve_distance_px": per_curve.iter()
+                .map(|(l, d)| (l.clone(), json!(round(*d, 1e3))))
+                .collect::<serde_json::Map<_, _>>(),
+            "wheels": wheel_pairs.iter().map(|(a, _)| a.clone()).collect::<Vec<_>>(),
             "matched": matching.matched.iter().map(|m| m.label.clone()).collect::<Vec<_>>(),
             "unmatched_rendering": matching.only_rendering,
             "unmatched_sketch": matching.only_sketch,
             "silhouette": source.name(),
+            "silhouette_fill": mask.as_ref().map(|m| round(m.fill, 1e3)),
             "folds": fold_cells,
             "warnings": warnings,
         }),
@@ -230,8 +266,11 @@ fn round(v: f64, k: f64) -> f64 {
     (v * k).round() / k
 }
 
-/// Wheels `detect` wrote for the sketch: `meta.wheels = [{cx, cy, r}, ...]`.
-fn wheels(meta: &serde_json::Map<String, serde_json::Value>) -> Vec<(Point, f64)> {
+type Meta = serde_json::Map<String, serde_json::Value>;
+
+/// Wheels `detect` wrote: `meta.wheels = [{cx, cy, r, axle}, ...]`, with
+/// their axle (`front`, `rear`, `middle`; empty when not said).
+fn axles(meta: &Meta) -> Vec<(String, Point, f64)> {
     let Some(list) = meta.get("wheels").and_then(|w| w.as_array()) else {
         return Vec::new();
     };
@@ -239,31 +278,72 @@ fn wheels(meta: &serde_json::Map<String, serde_json::Value>) -> Vec<(Point, f64)
         .filter_map(|w| {
             let f = |k: &str| w.get(k).and_then(|v| v.as_f64()).filter(|v| v.is_finite());
             let (r, cx, cy) = (f("r")?, f("cx")?, f("cy")?);
-            (r > 0.0).then_some((Point::new(cx, cy), r))
+            let axle = w.get("axle").and_then(|a| a.as_str()).unwrap_or("");
+            (r > 0.0).then(|| (axle.to_owned(), Point::new(cx, cy), r))
         })
         .collect()
 }
 
-/// The largest distance, in sketch pixels, between where the final map
-/// sends a sketch curve's point and the rendering curve's point of the same
-/// normalised arc length: how far a rendering curve lands from its sketch
-/// curve.
-fn largest_distance(
-    matched: &[Matched],
-    map: &restyle_warp_solver::solve::NodeMap,
-    scale: f64,
-) -> f64 {
-    let mut worst = 0.0f64;
+/// The sketch's wheel discs, for the silhouette.
+fn wheels(meta: &Meta) -> Vec<(Point, f64)> {
+    axles(meta).into_iter().map(|(_, c, r)| (c, r)).collect()
+}
+
+/// Points on each tyre outline both pictures report for the same axle
+/// (front and rear; middle axles are not told apart): the source is the
+/// rendering's tyre point, mapped globally; the target the sketch's tyre
+/// point in the same direction from its centre. Spaced about every half
+/// sketch pixel, as curve points are.
+fn wheel_pairs(rendering: &Meta, sketch: &Meta, global: &Affine) -> Vec<(String, Vec<Pair>)> {
+    let theirs = axles(sketch);
+    let mut out = Vec::new();
+    for (axle, c, r) in axles(rendering) {
+        if axle != "front" && axle != "rear" {
+            continue;
+        }
+        let Some((_, cs, rs)) = theirs.iter().find(|(a, _, _)| *a == axle) else {
+            continue;
+        };
+        let centre = global.apply(c);
+        let n = ((std::f64::consts::TAU * rs / 0.5).ceil() as usize).clamp(16, 20_000);
+        let pairs = (0..n)
+            .filter_map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                let source = global.apply(c + Point::new(a.cos(), a.sin()) * r);
+                let d = source - centre;
+                let len = d.norm();
+                (len > 1e-9).then(|| Pair {
+                    target: *cs + d * (rs / len),
+                    source,
+                })
+            })
+            .collect();
+        out.push((axle, pairs));
+    }
+    out
+}
+
+/// Per matched curve, the largest distance in sketch pixels between where
+/// the rendering's point lands and where it should: the final map sends a
+/// sketch curve's point to a rendering point; mapped globally, that must be
+/// the globally mapped rendering curve's point of the same normalised arc
+/// length (the pairing the warp solved for). Measured in the sketch's
+/// frame, so an affine fit's stretch does not bias it.
+fn largest_distance(matched: &[Matched], map: &NodeMap, global: &Affine) -> Vec<f64> {
+    let mut out = Vec::new();
     for m in matched {
+        let mut worst = 0.0f64;
+        let mapped = global.apply_chain(&m.rendering);
         let ss = m.sketch.sample_by_arc_step(0.5);
-        let rs = m.rendering.sample_by_arc_step(0.5);
+        let rs = mapped.sample_by_arc_step(0.5);
         let total = ss.last().map_or(0.0, |s| s.arc);
         for s in ss.iter().step_by(4) {
             let u = if total > 0.0 { s.arc / total } else { 0.0 };
-            let want = m.rendering.at_arc_fraction(&rs, u);
-            let got = map.eval(s.point);
-            worst = worst.max(got.distance(want) * scale);
+            let want = mapped.at_arc_fraction(&rs, u);
+            let got = global.apply(map.eval(s.point));
+            worst = worst.max(got.distance(want));
         }
+        out.push(worst);
     }
-    worst
+    out
 }

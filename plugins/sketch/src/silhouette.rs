@@ -24,9 +24,15 @@ use restyle_sdk::{BezierChain, Point};
 pub const GAP: f64 = 0.05;
 
 /// Below this share of the curves' convex hull, the filled outline is
-/// taken as "the curves enclose nothing" and the hull is used. A closed
-/// car outline fills 80–90 % of its hull; open lines fill almost none.
-pub const MIN_FILL: f64 = 0.3;
+/// taken as "the curves do not close" and the hull is used. Not tuned: it
+/// sits in the wide gap between closed and open outlines measured on the
+/// two bundled cars (`meta.sketch.silhouette_fill`). Closed, the checked
+/// curves of `docs/samples/` fill 0.83 (cartoon) and 0.92 (hatchback) of
+/// their hull; open at one end, what stays filled is the part closed on
+/// its own: 0.45 without the cartoon's front profile, 0.36 without its
+/// rear profile, 0.35 with the curves `detect` finds on it (no rear
+/// profile), 0.01 with roof, belt, rocker and arches only.
+pub const MIN_FILL: f64 = 0.7;
 
 /// How the silhouette was made (reported in `meta.sketch.silhouette`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,6 +65,9 @@ pub struct Mask {
     pub height: usize,
     /// Coverage per pixel.
     pub data: Vec<f32>,
+    /// The filled outline's share of the curves' convex hull (0 when
+    /// nothing was filled).
+    pub fill: f64,
 }
 
 impl Mask {
@@ -214,6 +223,7 @@ pub fn from_curves(
     let hull = convex_hull(&points);
     let mut data = vec![0.0f32; w * h];
     let mut source = Source::Hull;
+    let mut fill = 0.0;
     if hull.len() >= 3 && w > 0 && h > 0 {
         let (lo, hi) = points.iter().fold(
             (
@@ -280,7 +290,10 @@ pub fn from_curves(
             }
         }
         let hull_area = polygon_area(&hull);
-        if filled > 0 && hull_area >= 1.0 && filled as f64 >= MIN_FILL * hull_area {
+        if hull_area >= 1.0 {
+            fill = filled as f64 / hull_area;
+        }
+        if filled > 0 && hull_area >= 1.0 && fill >= MIN_FILL {
             source = Source::Outline;
         }
     }
@@ -311,6 +324,7 @@ pub fn from_curves(
             width: w,
             height: h,
             data,
+            fill,
         },
         source,
     )

@@ -377,3 +377,27 @@ fn errors_name_what_is_missing() {
         .to_string();
     assert!(e.contains("wholly outside"), "{e}");
 }
+
+#[test]
+fn wheels_both_pictures_report_are_mapped_onto_each_other() {
+    // A wheel inside the body of each picture (clear of the curves), the
+    // sketch's 10 % larger than
+    // the similarity alone would make it; a rear wheel only the sketch has.
+    let mut doc = document();
+    let c = Point::new(200.0, 125.0);
+    doc.meta = serde_json::from_value(serde_json::json!({
+        "wheels": [{"cx": c.x, "cy": c.y, "r": 20.0, "axle": "front"}]
+    }))
+    .unwrap();
+    let cs = deform(c);
+    doc.aux[0].1.meta = serde_json::from_value(serde_json::json!({
+        "wheels": [{"cx": cs.x, "cy": cs.y, "r": 26.4, "axle": "front"},
+                   {"cx": 400.0, "cy": 250.0, "r": 20.0, "axle": "rear"}]
+    }))
+    .unwrap();
+    let out = render(doc, &Options::default(), &Host::detached()).unwrap();
+    let m = &out.meta["sketch"];
+    assert_eq!(m["wheels"], serde_json::json!(["front"]), "{m}");
+    let d = m["curve_distance_px"]["wheel_front"].as_f64().unwrap();
+    assert!(d < 1.0, "{m}");
+}
