@@ -8,6 +8,9 @@
 //! - `demo`: stage a release build and run the README's main job on the
 //!   bundled car: `detect → semantic (sportiness 0.6) → warp` through
 //!   `docs/samples/sportier.toml`, with an overlay view before and after.
+//! - `sketch [--docs]`: stage a release build and render the bundled
+//!   hatchback onto the bundled cartoon car (`docs/sketch.md`); with
+//!   `--docs`, write that page's figures.
 //! - `gallery`: stage a release build and make the figures of
 //!   `docs/semantic.md` and `docs/semantic-rules.md` (`docs/semantic/`).
 //! - `test [ARGS]`: stage a debug build and run every test of the workspace.
@@ -208,6 +211,116 @@ fn demo() -> Result<(), String> {
     Ok(())
 }
 
+/// The sketch-rendering example (`docs/sketch.md`): the bundled hatchback
+/// rendered onto the bundled cartoon car, each with its checked curves
+/// from `docs/samples/` (detect's output on both, then corrected by hand:
+/// the page says what was wrong). Detection on both is run too, for the
+/// page's comparison. With `--docs`, the figures of `docs/sketch.md` are
+/// written to `docs/images/sketch/` as JPEG.
+fn sketch(docs: bool) -> Result<(), String> {
+    let out = stage(true)?;
+    let root = root();
+    let samples = root.join("docs/samples");
+    let rendering = samples.join("skoda-hatchback-side.png");
+    let sketch = samples.join("cartoon-sedan-sketch.png");
+    let sketch_curves = samples.join("cartoon-sedan-sketch.curves.json");
+    let dir = target_dir().join("sketch");
+    let restyle = || Command::new(out.join("restyle"));
+    let rendering_curves = samples.join("skoda-hatchback-side.lines.curves.json");
+    for (name, image) in [("rendering", &rendering), ("sketch", &sketch)] {
+        run(restyle()
+            .args(["apply", "detect"])
+            .arg(image)
+            .arg("-o")
+            .arg(dir.join(format!("{name}.png")))
+            .arg("--save-curves")
+            .arg(dir.join(format!("{name}.detected.curves.json")))
+            .arg("template=org.restyle.car-side"))?;
+    }
+    let dressed = dir.join("dressed.png");
+    let dressed_curves = dir.join("dressed.curves.json");
+    let dress = |output: &Path, extra: &[&str]| {
+        let mut c = restyle();
+        c.args(["-v", "apply", "sketch"])
+            .arg(&rendering)
+            .arg("--curves")
+            .arg(&rendering_curves)
+            .arg(format!("sketch={}", sketch.display()))
+            .arg(format!("sketch_curves={}", sketch_curves.display()))
+            .args(extra)
+            .arg("-o")
+            .arg(output);
+        run(&mut c)
+    };
+    dress(
+        &dressed,
+        &["--save-curves", dressed_curves.to_str().unwrap_or_default()],
+    )?;
+    dress(&dir.join("dressed-lines-none.png"), &["lines=none"])?;
+    // The inputs with their curves, and the result with the sketch's.
+    let overlay = |input: &Path, curves: &Path, output: &Path| {
+        let mut c = restyle();
+        c.args(["apply", "overlay"])
+            .arg(input)
+            .arg("--curves")
+            .arg(curves)
+            .args(["show=source", "control_polygon=false", "line_width=4"])
+            .arg("-o")
+            .arg(output);
+        run(&mut c)
+    };
+    overlay(
+        &rendering,
+        &rendering_curves,
+        &dir.join("rendering-curves.png"),
+    )?;
+    overlay(&sketch, &sketch_curves, &dir.join("sketch-curves.png"))?;
+    overlay(
+        &rendering,
+        &dir.join("rendering.detected.curves.json"),
+        &dir.join("rendering-detected.png"),
+    )?;
+    overlay(
+        &sketch,
+        &dir.join("sketch.detected.curves.json"),
+        &dir.join("sketch-detected.png"),
+    )?;
+    overlay(&dressed, &dressed_curves, &dir.join("dressed-curves.png"))?;
+    println!("rendering onto sketch: {}", dressed.display());
+    println!(
+        "the fit and the largest curve distance: meta.sketch in {}",
+        dressed_curves.display()
+    );
+    println!(
+        "inputs with their curves: {}/rendering-curves.png, sketch-curves.png",
+        dir.display()
+    );
+    if docs {
+        let figures = root.join("docs/images/sketch");
+        std::fs::create_dir_all(&figures).map_err(|e| format!("{}: {e}", figures.display()))?;
+        for name in [
+            "rendering-curves",
+            "sketch-curves",
+            "rendering-detected",
+            "sketch-detected",
+            "dressed",
+            "dressed-lines-none",
+            "dressed-curves",
+        ] {
+            // The overlay filter with no curves is a plain copy; the
+            // extension picks JPEG.
+            let mut c = restyle();
+            c.args(["-q", "apply", "overlay"])
+                .arg(dir.join(format!("{name}.png")))
+                .arg("-o")
+                .arg(figures.join(format!("{name}.jpg")));
+            run(&mut c)?;
+        }
+        println!("figures: {}", figures.display());
+    }
+    Ok(())
+}
+
 /// What the window's tests need on a fresh Debian machine: a software
 /// GPU (kittest's snapshots and the real window render with wgpu on
 /// lavapipe/llvmpipe), Xvfb, and the tools that drive and photograph it.
@@ -360,6 +473,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("stage") => stage(args.iter().any(|a| a == "--release")).map(|_| ()),
         Some("demo") => demo(),
+        Some("sketch") => sketch(args.iter().any(|a| a == "--docs")),
         Some("gallery") => stage(true).and_then(|_| {
             run(cargo().args(["run", "--release", "-p", "restyle-semantic-gallery"]))
         }),
@@ -375,7 +489,7 @@ fn main() -> ExitCode {
             run(&mut test)
         }),
         _ => Err(
-            "usage: cargo xtask (stage [--release] | demo | gallery | gui [IMAGE] [--curves F] | test [cargo test args])"
+            "usage: cargo xtask (stage [--release] | demo | sketch [--docs] | gallery | gui [IMAGE] [--curves F] | test [cargo test args])"
                 .into(),
         ),
     };
