@@ -165,57 +165,68 @@ pub fn compose(l: &Layers<'_>) -> Image {
     let depth = l.rendering.bit_depth().max(l.sketch.bit_depth());
     let (rend, sk) = (Reader::new(l.rendering), Reader::new(l.sketch));
     let paper = paper_value(&sk, w, h);
-    let mut rows = vec![0.0f32; w * h * ch];
-    rows.par_chunks_mut(w * ch)
-        .enumerate()
-        .for_each(|(y, row)| {
+    // Written straight into the output's sample type, row by row: no
+    // float copy of the whole picture.
+    let pixel = |x: usize, y: usize, out: &mut [f32; 4]| {
+        let s = sk.get(x, y);
+        let q = l.map.eval(Point::new(x as f64 + 0.5, y as f64 + 0.5));
+        let (c, inside) = rend.sample(q);
+        // Coverage of the product here: the silhouette (or the rendering's
+        // alpha), and only where the map lands in the rendering.
+        let m = inside
+            * match l.silhouette {
+                Some(mask) => mask.at(x, y),
+                None => c[3],
+            };
+        // The rendering's colour, un-premultiplied.
+        let p = if c[3] > 1e-6 {
+            [c[0] / c[3], c[1] / c[3], c[2] / c[3]]
+        } else {
+            [0.0; 3]
+        };
+        // The sketch's value over white where it is transparent (a
+        // transparent sketch has no lines), relative to its paper's.
+        let over_white = |k: usize| s[k] * s[3] + (1.0 - s[3]);
+        let value = (over_white(0).max(over_white(1)).max(over_white(2)) / paper).min(1.0);
+        let dressed: [f32; 3] = std::array::from_fn(|k| match l.lines {
+            Lines::Multiply => p[k] * value,
+            Lines::Over => p[k] * value + s[k] * (1.0 - value),
+            Lines::None => p[k],
+        });
+        // Straight-alpha "over": the product on top of the sketch.
+        let a = m + s[3] * (1.0 - m);
+        for k in 0..3 {
+            out[k] = if a > 1e-6 {
+                (dressed[k] * m + s[k] * s[3] * (1.0 - m)) / a
+            } else {
+                0.0
+            };
+        }
+        out[3] = a;
+    };
+    fn rows<T: Copy + Default + Send>(
+        (w, h, ch): (usize, usize, usize),
+        max: f32,
+        from: fn(f32) -> T,
+        pixel: &(dyn Fn(usize, usize, &mut [f32; 4]) + Sync),
+    ) -> Vec<T> {
+        let mut buf = vec![T::default(); w * h * ch];
+        buf.par_chunks_mut(w * ch).enumerate().for_each(|(y, row)| {
+            let mut px = [0.0f32; 4];
             for (x, out) in row.chunks_exact_mut(ch).enumerate() {
-                let s = sk.get(x, y);
-                let q = l.map.eval(Point::new(x as f64 + 0.5, y as f64 + 0.5));
-                let (c, inside) = rend.sample(q);
-                // Coverage of the product here: the silhouette (or the
-                // rendering's alpha), and only where the map lands in the
-                // rendering.
-                let m = inside
-                    * match l.silhouette {
-                        Some(mask) => mask.at(x, y),
-                        None => c[3],
-                    };
-                // The rendering's colour, un-premultiplied.
-                let p = if c[3] > 1e-6 {
-                    [c[0] / c[3], c[1] / c[3], c[2] / c[3]]
-                } else {
-                    [0.0; 3]
-                };
-                // The sketch's value over white where it is transparent: a
-                // transparent sketch has no lines.
-                let over_white = |k: usize| s[k] * s[3] + (1.0 - s[3]);
-                let value = (over_white(0).max(over_white(1)).max(over_white(2)) / paper).min(1.0);
-                let dressed: [f32; 3] = std::array::from_fn(|k| match l.lines {
-                    Lines::Multiply => p[k] * value,
-                    Lines::Over => p[k] * value + s[k] * (1.0 - value),
-                    Lines::None => p[k],
-                });
-                // Straight-alpha "over": the product on top of the sketch.
-                let a = m + s[3] * (1.0 - m);
-                for k in 0..3 {
-                    out[k] = if a > 1e-6 {
-                        (dressed[k] * m + s[k] * s[3] * (1.0 - m)) / a
-                    } else {
-                        0.0
-                    };
-                }
-                if alpha_out {
-                    out[3] = a;
+                pixel(x, y, &mut px);
+                for (o, v) in out.iter_mut().zip(px) {
+                    *o = from(v.clamp(0.0, 1.0) * max + 0.5);
                 }
             }
         });
-    let max = if depth > 8 { 65535.0 } else { 255.0 };
-    let to = |v: f32| (v.clamp(0.0, 1.0) * max + 0.5) as u32;
+        buf
+    }
+    let dims = (w, h, ch);
     let pixels = if depth > 8 {
-        Pixels::U16(rows.iter().map(|&v| to(v) as u16).collect())
+        Pixels::U16(rows(dims, 65535.0, |v| v as u16, &pixel))
     } else {
-        Pixels::U8(rows.iter().map(|&v| to(v) as u8).collect())
+        Pixels::U8(rows(dims, 255.0, |v| v as u8, &pixel))
     };
     Image::new(w as u32, h as u32, layout, pixels).expect("sized to the sketch")
 }

@@ -126,28 +126,34 @@ fn edt_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 
 /// Distance (px) from every pixel to the nearest pixel where `site` holds.
 pub fn distance(site: &[bool], w: usize, h: usize) -> Vec<f32> {
-    let mut d: Vec<f64> = site
+    // Squared distances are stored as f32 (a quarter of a 24 MP sketch's
+    // f64 cost); each line is worked in f64.
+    let mut d: Vec<f32> = site
         .iter()
-        .map(|&s| if s { 0.0 } else { f64::INFINITY })
+        .map(|&s| if s { 0.0 } else { f32::INFINITY })
         .collect();
     let n = w.max(h);
-    let (mut f, mut out) = (vec![0.0; n], vec![0.0; n]);
+    let (mut f, mut out) = (vec![0.0f64; n], vec![0.0f64; n]);
     let (mut v, mut z) = (vec![0usize; n], vec![0.0f64; n + 1]);
     for x in 0..w {
         for y in 0..h {
-            f[y] = d[y * w + x];
+            f[y] = d[y * w + x] as f64;
         }
         edt_1d(&f[..h], &mut out[..h], &mut v, &mut z);
         for y in 0..h {
-            d[y * w + x] = out[y];
+            d[y * w + x] = out[y] as f32;
         }
     }
     for y in 0..h {
-        f[..w].copy_from_slice(&d[y * w..(y + 1) * w]);
+        for x in 0..w {
+            f[x] = d[y * w + x] as f64;
+        }
         edt_1d(&f[..w], &mut out[..w], &mut v, &mut z);
-        d[y * w..(y + 1) * w].copy_from_slice(&out[..w]);
+        for x in 0..w {
+            d[y * w + x] = out[x].sqrt() as f32;
+        }
     }
-    d.into_iter().map(|v| v.sqrt() as f32).collect()
+    d
 }
 
 /// The convex hull of points, counter-clockwise in y-down coordinates'

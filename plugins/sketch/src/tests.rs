@@ -401,3 +401,40 @@ fn wheels_both_pictures_report_are_mapped_onto_each_other() {
     let d = m["curve_distance_px"]["wheel_front"].as_f64().unwrap();
     assert!(d < 1.0, "{m}");
 }
+
+#[test]
+fn depth_and_alpha_follow_the_inputs() {
+    // A 16-bit gray sketch with alpha: the output is 16-bit RGBA, and the
+    // sketch's transparent paper stays transparent outside the silhouette.
+    let mut doc = document();
+    let sk = sketch();
+    let Pixels::U8(rgb) = sk.pixels() else {
+        unreachable!()
+    };
+    let ga: Vec<u16> = rgb
+        .chunks(3)
+        .flat_map(|c| {
+            let stroke = c == [0, 0, 0];
+            [c[0] as u16 * 257, if stroke { 65535 } else { 0 }]
+        })
+        .collect();
+    doc.aux[0].1.image = Some(Image::new(SW, SH, ColorLayout::GrayAlpha, Pixels::U16(ga)).unwrap());
+    let out = render(doc, &Options::default(), &Host::detached()).unwrap();
+    assert_eq!(
+        (out.image.layout(), out.image.bit_depth()),
+        (ColorLayout::Rgba, 16)
+    );
+    let Pixels::U16(v) = out.image.pixels() else {
+        panic!("16-bit expected")
+    };
+    let at = |x: u32, y: u32| {
+        let i = ((y * SW + x) * 4) as usize;
+        [v[i], v[i + 1], v[i + 2], v[i + 3]]
+    };
+    assert_eq!(at(5, 5)[3], 0, "outside: the sketch's transparency");
+    let inside = at(250, 150);
+    assert_eq!(inside[3], 65535);
+    // Paint 90/255 red in 16 bits, not multiplied dark: a transparent
+    // sketch has no lines there.
+    assert!((inside[0] as i32 - 90 * 257).abs() < 400, "{inside:?}");
+}
