@@ -472,10 +472,18 @@ impl RestyleApp {
                     && step < self.state.plan.steps.len()
                 {
                     self.record();
-                    self.state.plan.steps[step]
-                        .params
-                        .0
-                        .insert(key, Value::from(path.display().to_string()));
+                    let filter = self.state.plan.steps[step].filter.clone();
+                    let s = &mut self.state.plan.steps[step];
+                    // A declared input (`sketch`, `sketch_curves`) or a
+                    // file parameter.
+                    let taken = self.registry.find(&filter).is_ok_and(|(_, desc)| {
+                        restyle_host::inputs::give(desc, &mut s.inputs, &key, &path)
+                    });
+                    if !taken {
+                        s.params
+                            .0
+                            .insert(key, Value::from(path.display().to_string()));
+                    }
                     self.generation += 1;
                 }
             }
@@ -1015,6 +1023,53 @@ impl RestyleApp {
                         open_chooser = true;
                     }
                 }
+                // Declared inputs: a file each, and its curves when taken.
+                for spec in &desc.inputs {
+                    let given = self.state.plan.steps[i]
+                        .inputs
+                        .iter()
+                        .find(|(id, _)| *id == spec.id)
+                        .map(|(_, f)| f.clone())
+                        .unwrap_or_default();
+                    let mut rows = vec![(
+                        spec.id.clone(),
+                        spec.label.clone(),
+                        given.image,
+                        spec.required,
+                    )];
+                    if spec.curves != restyle_sdk::Requirement::None {
+                        rows.push((
+                            spec.curves_key(),
+                            format!("{} curves", spec.label),
+                            given.curves,
+                            spec.curves == restyle_sdk::Requirement::Required,
+                        ));
+                    }
+                    for (key, label, path, required) in rows {
+                        ui.horizontal(|ui| {
+                            ui.label(label).on_hover_text(&spec.doc);
+                            match &path {
+                                Some(p) => {
+                                    let name = p.file_name().map_or_else(
+                                        || p.display().to_string(),
+                                        |n| n.to_string_lossy().into_owned(),
+                                    );
+                                    ui.label(name).on_hover_text(p.display().to_string());
+                                }
+                                None if required => {
+                                    ui.colored_label(ui.visuals().error_fg_color, "required");
+                                }
+                                None => {
+                                    ui.weak("none");
+                                }
+                            }
+                            if ui.button("Choose…").clicked() {
+                                self.param_file = Some((i, key.clone()));
+                                open_chooser = true;
+                            }
+                        });
+                    }
+                }
                 if open_chooser {
                     self.choose(FilePurpose::Parameter);
                 }
@@ -1062,7 +1117,20 @@ impl RestyleApp {
             } else {
                 let fresh = self.result.as_ref().is_some_and(|r| r.0 == self.generation);
                 let folds = self.folded_triangles();
+                let resized = self
+                    .result
+                    .as_ref()
+                    .filter(|r| r.0 == self.generation)
+                    .and_then(|(_, _, img)| {
+                        let p = self.picture.as_ref()?;
+                        let (w, h) = (img.width(), img.height());
+                        ((w as f32, h as f32) != (p.size.x, p.size.y)).then_some((w, h))
+                    });
                 let text = match (fresh, folds) {
+                    (true, _) if resized.is_some() => {
+                        let (w, h) = resized.expect("checked");
+                        format!("result {w}×{h} (the chain changed the size; curves hidden)")
+                    }
                     (true, _) => "exact result".to_owned(),
                     (false, 0) => "preview".to_owned(),
                     (false, n) => format!("preview: {n} triangles fold over (tinted red)"),
@@ -1345,9 +1413,20 @@ impl RestyleApp {
         let full = Rect::from_min_size(view.to_screen(Point::default()), size * view.zoom);
         let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
         let fresh = self.result.as_ref().filter(|r| r.0 == self.generation);
+        // A chain may change the size (`sketch` gives the sketch's): its
+        // result is drawn at its own size, and the picture's curves, which
+        // do not belong to it, are not drawn over it.
+        let resized = fresh
+            .is_some_and(|(_, _, img)| Vec2::new(img.width() as f32, img.height() as f32) != size);
         let draw_edit = |painter: &egui::Painter| {
-            if let Some((_, tex, _)) = fresh {
-                painter.image(tex.id(), full, uv, Color32::WHITE);
+            if let Some((_, tex, img)) = fresh {
+                let own = Vec2::new(img.width() as f32, img.height() as f32) * view.zoom;
+                painter.image(
+                    tex.id(),
+                    Rect::from_min_size(full.min, own),
+                    uv,
+                    Color32::WHITE,
+                );
             } else if let Some(live) = &self.live
                 && live.map.is_some()
             {
@@ -1380,14 +1459,16 @@ impl RestyleApp {
         {
             painter.add(fold_tint(live, &view));
         }
-        draw_curves(
-            &painter,
-            &self.state.curves,
-            &view,
-            self.selected,
-            self.layer,
-            self.show,
-        );
+        if !(resized && self.show == Show::Edit) {
+            draw_curves(
+                &painter,
+                &self.state.curves,
+                &view,
+                self.selected,
+                self.layer,
+                self.show,
+            );
+        }
     }
 }
 

@@ -99,3 +99,28 @@ fn a_saved_chain_runs_unchanged_with_run_and_batch() {
     );
     assert!(dir.path().join("outs/car.png").is_file());
 }
+
+#[test]
+fn a_chain_with_a_declared_input_saves_and_reads_back() {
+    let reg = registry();
+    let samples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/samples");
+    let sketch = samples.join("cartoon-sedan-sketch.png");
+    let curves = samples.join("cartoon-sedan-sketch.curves.json");
+    let args = [
+        format!("sketch={}", sketch.display()),
+        format!("sketch_curves={}", curves.display()),
+    ];
+    let plan = single_step(&reg, "sketch", &args).unwrap();
+    assert_eq!(
+        plan.steps[0].inputs[0].1.image.as_deref(),
+        Some(sketch.as_path())
+    );
+    plan.check_inputs(&reg).unwrap();
+    let saved = plan.to_toml();
+    assert!(saved.contains("sketch_curves = "), "{saved}");
+    assert_eq!(parse_pipeline(&saved, &reg).unwrap(), plan, "{saved}");
+    // Without the sketch the plan is refused before any work, naming it.
+    let bare = single_step(&reg, "sketch", &[]).unwrap();
+    let e = bare.check_inputs(&reg).unwrap_err().to_string();
+    assert!(e.contains("sketch=FILE"), "{e}");
+}
