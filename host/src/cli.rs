@@ -76,6 +76,14 @@ enum Command {
         /// Fail a file when no curves come out (detect found nothing).
         #[arg(long)]
         require_curves: bool,
+        /// Run the filters in a worker process, so a crashing plugin cannot
+        /// take this process down (batch does by default).
+        #[arg(long)]
+        isolate: bool,
+        /// Memory limit of a worker process (4G, 512M; default: half the
+        /// machine's memory).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
         /// Filter parameters as key=value.
         #[arg(value_name = "key=value")]
         params: Vec<String>,
@@ -105,6 +113,14 @@ enum Command {
         /// pipeline file's (`sketch=SKETCH.png`, `sketch_curves=S.json`).
         #[arg(long = "input", value_name = "ID=FILE")]
         inputs_given: Vec<String>,
+        /// Run the filters in a worker process, so a crashing plugin cannot
+        /// take this process down (batch does by default).
+        #[arg(long)]
+        isolate: bool,
+        /// Memory limit of a worker process (4G, 512M; default: half the
+        /// machine's memory).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
     },
     /// Run a pipeline over many images (files or folders) in parallel.
     Batch {
@@ -133,6 +149,21 @@ enum Command {
         /// over the pipeline file's.
         #[arg(long = "input", value_name = "ID=FILE")]
         inputs_given: Vec<String>,
+        /// Run the filters in this process instead of worker processes
+        /// (faster to start; a crashing plugin then ends the whole batch).
+        #[arg(long)]
+        in_process: bool,
+        /// Memory limit of each worker process (4G, 512M; default: half the
+        /// machine's memory).
+        #[arg(long, value_name = "SIZE")]
+        max_memory: Option<String>,
+    },
+    /// Serve filter calls for a host process on stdin/stdout (internal).
+    #[command(hide = true)]
+    Worker {
+        /// Address-space limit, bytes.
+        #[arg(long)]
+        max_memory: u64,
     },
 }
 
@@ -190,6 +221,7 @@ fn run_single(
 fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
     let v = verbosity(&cli);
     match cli.command {
+        Command::Worker { max_memory } => Ok(crate::worker::serve(max_memory, cancel.clone())),
         Command::Plugins { json } => {
             let reg = Registry::discover();
             if json {
@@ -248,6 +280,8 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             params,
             help,
             require_curves,
+            isolate,
+            max_memory,
         } => {
             let Some(filter) = filter else {
                 let mut cmd = Cli::command();
@@ -255,7 +289,8 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
                 apply.print_help().ok();
                 return Ok(if help { 0 } else { 2 });
             };
-            let reg = load_registry(if help { Verbosity::Quiet } else { v });
+            let mut reg = load_registry(if help { Verbosity::Quiet } else { v });
+            isolate_if(&mut reg, isolate, max_memory.as_deref(), None)?;
             if help {
                 let (_, d) = reg.find(&filter)?;
                 print!("{}", help::filter_help(d));
@@ -286,8 +321,11 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             save_curves,
             require_curves,
             inputs_given: given,
+            isolate,
+            max_memory,
         } => {
-            let reg = load_registry(v);
+            let mut reg = load_registry(v);
+            isolate_if(&mut reg, isolate, max_memory.as_deref(), None)?;
             let mut plan = read_pipeline(&pipeline, &reg)?;
             plan.require_curves |= require_curves;
             give_inputs(&mut plan, &reg, &given)?;
@@ -309,8 +347,13 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             jobs,
             require_curves,
             inputs_given: given,
+            in_process,
+            max_memory,
         } => {
-            let reg = load_registry(v);
+            let mut reg = load_registry(v);
+            // Each plugin library has its own thread pool, one thread per
+            // core, in-process as in a worker: workers keep that default.
+            isolate_if(&mut reg, !in_process, max_memory.as_deref(), None)?;
             let mut plan = read_pipeline(&pipeline, &reg)?;
             plan.require_curves |= require_curves;
             give_inputs(&mut plan, &reg, &given)?;
@@ -360,6 +403,36 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             })
         }
     }
+}
+
+/// Turn on worker processes (with their memory limit) when asked; `share`
+/// is how many threads each worker's filters may use.
+fn isolate_if(
+    reg: &mut Registry,
+    on: bool,
+    max_memory: Option<&str>,
+    share: Option<usize>,
+) -> Result<()> {
+    let limit = match max_memory {
+        Some(t) => {
+            crate::worker::parse_size(t).map_err(|e| Error::Usage(format!("--max-memory {e}")))?
+        }
+        None => crate::worker::default_max_memory(),
+    };
+    if !on {
+        if max_memory.is_some() {
+            return Err(Error::Usage(
+                "--max-memory limits worker processes: add --isolate (batch isolates by default)"
+                    .into(),
+            ));
+        }
+        return Ok(());
+    }
+    let mut iso = crate::worker::Isolation::this_executable(limit)
+        .map_err(|e| Error::Usage(format!("cannot find this executable to start workers: {e}")))?;
+    iso.threads = share;
+    reg.isolate(Some(iso));
+    Ok(())
 }
 
 /// `--input ID=FILE` arguments into the plan's steps, then the plan's
@@ -449,7 +522,20 @@ fn stop_on_ctrl_c() -> Arc<AtomicBool> {
 
 /// Parse the process's arguments, run, and return the exit status.
 pub fn main() -> i32 {
-    let cancel = stop_on_ctrl_c();
+    let cancel = if std::env::args().nth(1).as_deref() == Some("worker") {
+        // A worker stops its filter on the first signal, silently (its host
+        // says what happens), and quits on the second.
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = cancel.clone();
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(CANCELLED);
+            }
+        });
+        cancel
+    } else {
+        stop_on_ctrl_c()
+    };
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

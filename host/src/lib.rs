@@ -27,6 +27,9 @@
 //! - [`services`] are the progress, cancellation and log calls a filter
 //!   makes back into the host, routed to a [`services::Frontend`];
 //!   [`help`] and [`templates`] produce listings.
+//! - [`worker`] runs filter calls in worker processes (`restyle worker`)
+//!   when the registry is told to isolate them: `batch` and the window do,
+//!   `apply` and `run` with `--isolate`.
 //! - [`terminal`] is the command line's frontend; [`cli`] ties it together.
 
 pub mod cli;
@@ -43,5 +46,6 @@ pub mod search_path;
 pub mod services;
 pub mod templates;
 pub mod terminal;
+pub mod worker;
 
 pub use error::{Error, Result};

@@ -14,6 +14,8 @@ use restyle_sdk::ffi::{self, FfiDocument, MapSessionBox, PluginModRef};
 use restyle_sdk::plugin::NodeValues;
 use restyle_sdk::{Curve, Document, FilterDescriptor, Params, Point};
 
+use crate::worker::{Isolation, Outcome, Pool};
+
 use crate::error::{Error, Result};
 use crate::search_path::{Kind, files_with_suffix, search_path};
 use crate::services::Services;
@@ -59,6 +61,11 @@ pub struct Registry {
     pub rejected: Vec<Rejected>,
     /// Other problems worth a warning (duplicate filter ids, ...).
     pub warnings: Vec<String>,
+    /// When set, filter calls run in worker processes
+    /// ([`crate::worker`]); else in this process.
+    isolation: Option<Isolation>,
+    /// The workers kept for reuse.
+    pool: Pool,
 }
 
 fn plugin_name_from_file(path: &Path) -> String {
@@ -192,6 +199,8 @@ impl Registry {
             plugins: Vec::new(),
             rejected: Vec::new(),
             warnings: Vec::new(),
+            isolation: None,
+            pool: Pool::default(),
         };
         let mut seen_files = Vec::new();
         for dir in &dirs {
@@ -305,9 +314,65 @@ impl Registry {
         })
     }
 
-    /// Run a filter on a document. The plugin's errors and panics come back
-    /// as [`Error::Filter`]; the host carries on.
+    /// Run filter calls in worker processes from now on (`None`: in this
+    /// process). Preview maps stay here: they are interactive sessions.
+    pub fn isolate(&mut self, isolation: Option<Isolation>) {
+        self.isolation = isolation;
+    }
+
+    /// Whether filter calls run in worker processes.
+    pub fn isolation(&self) -> Option<&Isolation> {
+        self.isolation.as_ref()
+    }
+
+    /// Run a filter on a document — in a worker process when isolation is
+    /// on. The plugin's errors and panics, and a worker's death (abort,
+    /// invalid memory access, the memory limit), come back as
+    /// [`Error::Filter`] naming the plugin and filter; the host carries on.
     pub fn apply(
+        &self,
+        id: &str,
+        doc: Document,
+        params: &Params,
+        services: &Services,
+    ) -> Result<Document> {
+        let Some(iso) = &self.isolation else {
+            return self.apply_here(id, doc, params, services);
+        };
+        let (plugin, _) = self.find(id)?;
+        let fail = |message: String| Error::Filter {
+            filter: id.to_owned(),
+            plugin: plugin.display(),
+            message,
+        };
+        match self.pool.apply(iso, id, &doc, params, services) {
+            Outcome::Done(out) => {
+                restyle_sdk::curves::check_limits(
+                    &out.curves,
+                    out.image.width(),
+                    out.image.height(),
+                )
+                .map_err(|e| fail(format!("it returned an invalid document: curves: {e}")))?;
+                Ok(*out)
+            }
+            Outcome::Failed(message) => Err(fail(message)),
+            Outcome::Cancelled => Err(Error::Cancelled),
+            Outcome::Died(how) => Err(fail(format!(
+                "its worker process {how}{}; the host went on",
+                if how.contains("SIGABRT") || how.contains("SIGKILL") {
+                    format!(
+                        "; if it ran out of memory: each worker may use {} MiB (--max-memory)",
+                        iso.max_memory >> 20
+                    )
+                } else {
+                    String::new()
+                }
+            ))),
+        }
+    }
+
+    /// Run a filter on a document in this process.
+    pub fn apply_here(
         &self,
         id: &str,
         doc: Document,

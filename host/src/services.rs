@@ -105,6 +105,12 @@ impl Services {
         self.frontend.cancelled()
     }
 
+    /// Progress in `0..=1` with a short message.
+    pub fn progress(&self, fraction: f32, message: &str) {
+        self.frontend
+            .progress(&self.label, fraction.clamp(0.0, 1.0), message);
+    }
+
     /// A log line at a [`level`] from the host itself.
     pub fn print(&self, level: u8, message: &str) {
         self.frontend.log(&self.label, level, message);

@@ -74,7 +74,24 @@ fn main() -> ExitCode {
         "Restyle",
         native,
         Box::new(move |cc| {
-            let registry = Registry::discover();
+            let mut registry = Registry::discover();
+            // Filters run in worker processes of the `restyle` next to this
+            // executable, so a crashing plugin cannot take the edit with it.
+            let worker = std::env::current_exe().ok().and_then(|p| {
+                let exe = p.with_file_name(format!("restyle{}", std::env::consts::EXE_SUFFIX));
+                exe.is_file().then_some(exe)
+            });
+            match worker {
+                Some(exe) => registry.isolate(Some(restyle_host::worker::Isolation {
+                    exe,
+                    max_memory: restyle_host::worker::default_max_memory(),
+                    threads: None,
+                })),
+                None => eprintln!(
+                    "restyle gui: warning: no `restyle` next to this executable: filters run \
+                     in the window's own process"
+                ),
+            }
             Ok(Box::new(RestyleApp::new(&cc.egui_ctx, registry, options)))
         }),
     );

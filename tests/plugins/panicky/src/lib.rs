@@ -3,7 +3,9 @@
 //!
 //! `test.panic` panics when the image's first sample is at full scale (a
 //! white top-left pixel) or when `always=true`; otherwise it returns the
-//! document unchanged. `test.wait` returns it unchanged after `seconds`,
+//! document unchanged. `test.abort` aborts the process on the same
+//! condition (no unwinding: only a worker process survives it);
+//! `test.alloc` allocates and touches `megabytes` of memory. `test.wait` returns it unchanged after `seconds`,
 //! or fails as cancelled as soon as the host asks it to stop.
 
 use restyle_sdk::{
@@ -29,6 +31,18 @@ impl Plugin for Panicky {
                 "Waits, checking for cancellation every 10 ms (test fixture).",
             )
             .param(ParamSpec::float("seconds", "How long", 30.0, 0.0, 600.0)),
+            FilterDescriptor::new(
+                "test.abort",
+                "Abort on white",
+                "Aborts the process when the top-left sample is at full scale (test fixture).",
+            )
+            .param(ParamSpec::bool("always", "Always abort", false)),
+            FilterDescriptor::new(
+                "test.alloc",
+                "Allocate",
+                "Allocates and touches memory, then returns the document (test fixture).",
+            )
+            .param(ParamSpec::float("megabytes", "How much", 64.0, 0.0, 1.0e7)),
         ]
     }
 
@@ -49,10 +63,25 @@ impl Plugin for Panicky {
             }
             return Ok(doc);
         }
+        if filter == "test.alloc" {
+            let bytes = (params.f64("megabytes").unwrap_or(64.0) * 1048576.0) as usize;
+            let block = vec![1u8; bytes];
+            host.log(
+                Level::Info,
+                &format!("allocated {}", block.iter().step_by(4096).count()),
+            );
+            return Ok(doc);
+        }
         let white = match doc.image.pixels() {
             Pixels::U8(v) => v.first() == Some(&u8::MAX),
             Pixels::U16(v) => v.first() == Some(&u16::MAX),
         };
+        if filter == "test.abort" {
+            if white || params.bool("always") == Some(true) {
+                std::process::abort();
+            }
+            return Ok(doc);
+        }
         if white || params.bool("always") == Some(true) {
             panic!("test.panic was asked to panic");
         }
