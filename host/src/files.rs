@@ -218,6 +218,18 @@ pub fn read_text_capped(path: &Path, cap: u64, what: &str) -> Result<String> {
 
 /// Whether two paths name the same file (also through symlinks).
 pub fn same_file(a: &Path, b: &Path) -> bool {
+    // By identity too: a hard link (or a bind mount) names the same file
+    // under another path.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b))
+            && ma.dev() == mb.dev()
+            && ma.ino() == mb.ino()
+        {
+            return true;
+        }
+    }
     resolved(a) == resolved(b)
 }
 

@@ -247,6 +247,22 @@ fn output_over_input_is_refused() {
     assert_ne!(r.code, 0);
     assert!(r.stderr.contains("over an input"), "{}", r.stderr);
     assert_eq!(std::fs::read(&input).unwrap(), before);
+    // A hard link is the input under another name: refused by identity.
+    #[cfg(unix)]
+    {
+        let link = s.file("link.png");
+        std::fs::hard_link(&input, &link).unwrap();
+        let r = run(s
+            .restyle(&[])
+            .arg("apply")
+            .arg("overlay")
+            .arg(&input)
+            .arg("-o")
+            .arg(&link));
+        assert_ne!(r.code, 0);
+        assert!(r.stderr.contains("over an input"), "{}", r.stderr);
+        assert_eq!(std::fs::read(&input).unwrap(), before);
+    }
 }
 
 #[test]
