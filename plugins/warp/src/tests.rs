@@ -437,3 +437,25 @@ fn joints_follow_a_raised_roof_and_pin_warns_before_solving() {
         folds(&pinned)
     );
 }
+
+#[test]
+fn a_mesh_past_the_node_limit_is_refused_before_any_work() {
+    // mesh_step 1 on 4000×3000 px: about 3 million nodes.
+    let opts = Options {
+        mesh_step: 1.0,
+        ..Options::default()
+    };
+    let pairs = [crate::correspondence::Pair {
+        target: restyle_sdk::Point::new(10.0, 10.0),
+        source: restyle_sdk::Point::new(12.0, 10.0),
+    }];
+    let Err(e) = inverse_map(&pairs, 4000.0, 3000.0, &opts) else {
+        panic!("a 3-million-node mesh was solved");
+    };
+    assert!(e.contains("mesh_step") && e.contains("2000000"), "{e}");
+    let fine = Options {
+        mesh_step: 2.0,
+        ..Options::default()
+    };
+    assert!(inverse_map(&pairs, 200.0, 150.0, &fine).is_ok());
+}

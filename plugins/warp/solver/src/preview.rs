@@ -72,6 +72,7 @@ impl ForwardMap {
             });
         }
         let grid = Grid::around(width, height, mesh_step, &positions);
+        crate::warp::check_mesh(grid.len(), width, height, mesh_step)?;
         // The drag loop re-solves in single precision without refinement
         // (0.02–0.20 px from the refined map on the benchmark scenes,
         // `warp-bench resolve`): this map is for display; the final render

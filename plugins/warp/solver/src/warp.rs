@@ -260,6 +260,22 @@ fn crossing_warning(curves: &[Curve]) -> Option<String> {
     None
 }
 
+/// Most mesh nodes a map is solved on. The bi-Laplacian factor of a
+/// 2-million-node mesh takes about 5 GB (15 GB was measured for 6 million:
+/// `mesh_step=2` on a 24-megapixel picture); the default step keeps a
+/// 6000-px picture near 100 000 nodes.
+pub const MAX_MESH_NODES: usize = 2_000_000;
+
+pub(crate) fn check_mesh(nodes: usize, width: f64, height: f64, step: f64) -> Result<(), String> {
+    if nodes > MAX_MESH_NODES {
+        return Err(format!(
+            "the mesh would have {nodes} nodes ({width}×{height} px at mesh_step {step}); at \
+             most {MAX_MESH_NODES} are solved: use a larger mesh_step (0 picks one for the size)"
+        ));
+    }
+    Ok(())
+}
+
 /// The inverse map (output → source) for these pairs.
 pub fn inverse_map(
     pairs: &[Pair],
@@ -269,10 +285,16 @@ pub fn inverse_map(
 ) -> Result<NodeMap, String> {
     let step = opts.step_for(width, height)?;
     match opts.solver {
-        Solver::Paper => crate::paper::paper_map(width, height, step, pairs),
+        Solver::Paper => {
+            let nodes =
+                ((width / step).ceil() as usize + 1) * ((height / step).ceil() as usize + 1);
+            check_mesh(nodes, width, height, step)?;
+            crate::paper::paper_map(width, height, step, pairs)
+        }
         Solver::Restyle => {
             let positions: Vec<Point> = pairs.iter().map(|p| p.target).collect();
             let grid = Grid::around(width, height, step, &positions);
+            check_mesh(grid.len(), width, height, step)?;
             let values: Vec<Point> = pairs.iter().map(|p| p.source).collect();
             Ok(System::factor(grid, &positions, opts.smoothness)?.solve(&values))
         }
