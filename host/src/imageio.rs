@@ -31,6 +31,91 @@ pub fn is_image_path(path: &Path) -> bool {
         .is_some_and(|e| WRITABLE.contains(&e.to_ascii_lowercase().as_str()))
 }
 
+/// Most bytes a PNG's compressed metadata (ICC profile, compressed text)
+/// may inflate to, all chunks together. Real profiles are kilobytes to a
+/// few megabytes; a 1 MB file whose ICC chunk inflates to 1 GiB was read
+/// with 1 GB of memory before this bound.
+pub const MAX_METADATA_BYTES: u64 = 16 << 20;
+
+/// Walk a PNG's chunks and inflate its compressed metadata (`iCCP`, `zTXt`,
+/// compressed `iTXt`) up to [`MAX_METADATA_BYTES`] in all, before the
+/// decoder does so without a bound. Skipped chunks cost a seek.
+fn check_png_metadata(path: &Path) -> Result<()> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let refuse = |message: String| Error::Decode {
+        path: path.to_owned(),
+        message,
+    };
+    let mut sig = [0u8; 8];
+    if f.read_exact(&mut sig).is_err() {
+        return Ok(()); // the decoder says what is wrong
+    }
+    let mut left = MAX_METADATA_BYTES;
+    loop {
+        let mut head = [0u8; 8];
+        if f.read_exact(&mut head).is_err() {
+            return Ok(());
+        }
+        let len = u32::from_be_bytes(head[..4].try_into().expect("4 bytes")) as u64;
+        let kind = [head[4], head[5], head[6], head[7]];
+        if &kind == b"IEND" {
+            return Ok(());
+        }
+        if !matches!(&kind, b"iCCP" | b"zTXt" | b"iTXt") {
+            if f.seek(SeekFrom::Current(len as i64 + 4)).is_err() {
+                return Ok(());
+            }
+            continue;
+        }
+        if len > MAX_METADATA_BYTES {
+            return Err(refuse(format!(
+                "its {} chunk holds {len} bytes of metadata; at most {} MiB are read",
+                String::from_utf8_lossy(&kind),
+                MAX_METADATA_BYTES >> 20
+            )));
+        }
+        let mut data = vec![0u8; len as usize];
+        if f.read_exact(&mut data).is_err() {
+            return Ok(());
+        }
+        let _ = f.seek(SeekFrom::Current(4)); // the CRC
+        let Some(nul) = data.iter().position(|&b| b == 0) else {
+            continue;
+        };
+        let stream = match &kind {
+            // iTXt: keyword NUL, compression flag, method, language NUL,
+            // translated keyword NUL, text; only flag 1 is compressed.
+            b"iTXt" => {
+                let rest = &data[nul + 1..];
+                if rest.first() != Some(&1) {
+                    continue;
+                }
+                let mut at = 2;
+                for _ in 0..2 {
+                    match rest[at.min(rest.len())..].iter().position(|&b| b == 0) {
+                        Some(p) => at += p + 1,
+                        None => break,
+                    }
+                }
+                &rest[at.min(rest.len())..]
+            }
+            // iCCP, zTXt: keyword NUL, method byte, the stream.
+            _ => &data[(nul + 2).min(data.len())..],
+        };
+        let mut inflated = flate2::read::ZlibDecoder::new(stream).take(left + 1);
+        let n = std::io::copy(&mut inflated, &mut std::io::sink()).unwrap_or(0);
+        if n > left {
+            return Err(refuse(format!(
+                "its {} chunk inflates past the {} MiB allowed for metadata (a decompression bomb?)",
+                String::from_utf8_lossy(&kind),
+                MAX_METADATA_BYTES >> 20
+            )));
+        }
+        left -= n;
+    }
+}
+
 fn limits() -> Limits {
     let mut l = Limits::default();
     l.max_image_width = Some(MAX_DIMENSION);
@@ -57,6 +142,9 @@ pub fn read_image(path: &Path) -> Result<Image> {
     }
     reader.limits(limits());
     let format = reader.format();
+    if format == Some(ImageFormat::Png) {
+        check_png_metadata(path)?;
+    }
     let mut decoder = reader
         .into_decoder()
         .map_err(|e| decode_err(e.to_string()))?;
@@ -217,6 +305,57 @@ pub fn prepare_image(path: &Path, img: &Image) -> Result<(Pending, Vec<String>)>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 16×16 gray PNG with an iCCP chunk whose profile is `icc` zero
+    /// bytes, compressed.
+    fn png_with_icc(icc: usize) -> Vec<u8> {
+        use flate2::write::ZlibEncoder;
+        let chunk = |kind: &[u8], data: &[u8]| {
+            let mut crc = flate2::Crc::new();
+            crc.update(kind);
+            crc.update(data);
+            let mut c = (data.len() as u32).to_be_bytes().to_vec();
+            c.extend_from_slice(kind);
+            c.extend_from_slice(data);
+            c.extend_from_slice(&crc.sum().to_be_bytes());
+            c
+        };
+        let zlib = |data: &[u8]| {
+            let mut e = ZlibEncoder::new(Vec::new(), flate2::Compression::best());
+            e.write_all(data).unwrap();
+            e.finish().unwrap()
+        };
+        let mut ihdr = Vec::new();
+        ihdr.extend_from_slice(&16u32.to_be_bytes());
+        ihdr.extend_from_slice(&16u32.to_be_bytes());
+        ihdr.extend_from_slice(&[8, 0, 0, 0, 0]);
+        let mut iccp = b"bomb\0\0".to_vec();
+        iccp.extend(zlib(&vec![0u8; icc]));
+        let rows: Vec<u8> = (0..16)
+            .flat_map(|_| std::iter::once(0).chain([128u8; 16]))
+            .collect();
+        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+        png.extend(chunk(b"IHDR", &ihdr));
+        png.extend(chunk(b"iCCP", &iccp));
+        png.extend(chunk(b"IDAT", &zlib(&rows)));
+        png.extend(chunk(b"IEND", &[]));
+        png
+    }
+
+    #[test]
+    fn metadata_that_inflates_past_its_bound_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let (small, bomb) = (dir.path().join("small.png"), dir.path().join("bomb.png"));
+        std::fs::write(&small, png_with_icc(3000)).unwrap();
+        // 64 MiB of profile in about 64 KB of file.
+        std::fs::write(&bomb, png_with_icc(64 << 20)).unwrap();
+        assert_eq!(read_image(&small).unwrap().width(), 16);
+        let e = read_image(&bomb).unwrap_err().to_string();
+        assert!(
+            e.contains("bomb.png") && e.contains("iCCP") && e.contains("16 MiB"),
+            "{e}"
+        );
+    }
 
     fn jpeg_bytes(w: u32, h: u32) -> Vec<u8> {
         let img = image::RgbImage::from_fn(w, h, |x, y| {
