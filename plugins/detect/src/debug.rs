@@ -19,6 +19,35 @@ use crate::raster::Rgbf;
 use crate::register::Deformation;
 use crate::select::PointIndex;
 
+/// The stage images this folder got from `detect debug=`, one name a line:
+/// only those are ever replaced, so a picture of the user's that happens to
+/// be named like a stage image (`1-edges.png`: perhaps the very input) is
+/// left alone.
+const MANIFEST: &str = ".restyle-debug";
+
+fn ours(dir: &Path, name: &str) -> bool {
+    use std::io::Read;
+    let mut text = String::new();
+    let read = std::fs::File::open(dir.join(MANIFEST))
+        .and_then(|f| f.take(1 << 20).read_to_string(&mut text));
+    read.is_ok() && text.lines().any(|l| l == name)
+}
+
+fn claim(dir: &Path, name: &str) {
+    use std::io::Write;
+    if ours(dir, name) {
+        return;
+    }
+    // One short append: whole lines even with several writers.
+    if let Ok(mut f) = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(dir.join(MANIFEST))
+    {
+        let _ = f.write_all(format!("{name}\n").as_bytes());
+    }
+}
+
 /// Write `img` as `dir/name` through a temp file beside it. The temp's
 /// name is unpredictable (process, time, a counter; the host's
 /// `.restyle-<pid>-…tmp` pattern, so its stale-temp sweep knows it) and it
@@ -36,6 +65,14 @@ fn write_new(dir: &Path, name: &str, img: &image::RgbaImage) -> Result<(), Strin
         ".restyle-{}-{nanos:08x}{n}-{name}.tmp",
         std::process::id()
     ));
+    let target = dir.join(name);
+    if target.symlink_metadata().is_ok() && !ours(dir, name) {
+        return Err(format!(
+            "{} exists and is no stage image an earlier debug run wrote: not replaced \
+             (choose an empty folder for debug=)",
+            target.display()
+        ));
+    }
     let result = (|| {
         let file = std::fs::OpenOptions::new()
             .write(true)
@@ -47,10 +84,13 @@ fn write_new(dir: &Path, name: &str, img: &image::RgbaImage) -> Result<(), Strin
             .map_err(|e| e.to_string())?;
         out.flush().map_err(|e| e.to_string())?;
         drop(out);
-        std::fs::rename(&tmp, dir.join(name)).map_err(|e| e.to_string())
+        std::fs::rename(&tmp, &target).map_err(|e| e.to_string())
     })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    match &result {
+        Ok(()) => claim(dir, name),
+        Err(_) => {
+            let _ = std::fs::remove_file(&tmp);
+        }
     }
     result
 }
@@ -335,20 +375,35 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let victim = dir.join("victim.txt");
         std::fs::write(&victim, "keep me").unwrap();
-        // Links where the old fixed temp name was and at the image's own
-        // name, both at the victim.
+        // A link where the old fixed temp name was, at the victim.
         std::os::unix::fs::symlink(&victim, dir.join(".1-edges.png.tmp")).unwrap();
-        std::os::unix::fs::symlink(&victim, dir.join("1-edges.png")).unwrap();
         let img = image::RgbaImage::from_pixel(4, 3, image::Rgba([9, 8, 7, 255]));
         write_new(&dir, "1-edges.png", &img).unwrap();
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+        // A link, or a file of the user's, at a stage image's name is not
+        // replaced: only what an earlier run wrote is.
+        std::os::unix::fs::symlink(&victim, dir.join("2-chains.png")).unwrap();
+        let e = write_new(&dir, "2-chains.png", &img).unwrap_err();
+        assert!(e.contains("not replaced"), "{e}");
+        std::fs::write(dir.join("3-pieces.png"), "the user's").unwrap();
+        assert!(write_new(&dir, "3-pieces.png", &img).is_err());
+        assert_eq!(
+            std::fs::read_to_string(dir.join("3-pieces.png")).unwrap(),
+            "the user's"
+        );
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+        // A second run replaces its own stage image.
+        write_new(&dir, "1-edges.png", &img).unwrap();
         let written = dir.join("1-edges.png");
         assert!(!written.symlink_metadata().unwrap().file_type().is_symlink());
         assert_eq!(image::open(&written).unwrap().to_rgba8(), img);
         let leftovers: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
             .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().starts_with(".restyle-"))
+            .filter(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                n.starts_with(".restyle-") && n.ends_with(".tmp")
+            })
             .collect();
         assert!(leftovers.is_empty(), "{leftovers:?}");
         std::fs::remove_dir_all(&dir).unwrap();
