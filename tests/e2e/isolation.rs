@@ -21,12 +21,17 @@ fn pipeline(s: &Scratch, body: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn an_aborting_plugin_fails_its_file_and_the_batch_goes_on() {
+fn an_aborting_or_segfaulting_plugin_fails_its_file_and_the_batch_goes_on() {
     let s = Scratch::new();
     let ins = images(&s);
-    let pipe = pipeline(&s, "[[step]]\nfilter = \"test.abort\"\n");
-    for jobs in ["1", "2"] {
-        let out = s.file(&format!("out{jobs}"));
+    for (filter, signal, jobs) in [
+        ("test.abort", "signal 6", "1"),
+        ("test.abort", "signal 6", "2"),
+        ("test.segv", "signal 11", "1"),
+        ("test.segv", "signal 11", "2"),
+    ] {
+        let pipe = pipeline(&s, &format!("[[step]]\nfilter = \"{filter}\"\n"));
+        let out = s.file(&format!("out-{filter}-{jobs}"));
         let r = run(s
             .restyle(&[&fixture_plugins()])
             .arg("batch")
@@ -43,9 +48,7 @@ fn an_aborting_plugin_fails_its_file_and_the_batch_goes_on() {
             .find(|l| l.contains("b.png"))
             .unwrap_or_else(|| panic!("{}", r.stderr));
         assert!(
-            line.contains("test.abort")
-                && line.contains("restyle-test-panicky")
-                && line.contains("signal 6"),
+            line.contains(filter) && line.contains("restyle-test-panicky") && line.contains(signal),
             "{line}"
         );
         assert_eq!(listing(&out), ["a.png", "c.png"], "-j {jobs}");

@@ -5,6 +5,7 @@
 //! white top-left pixel) or when `always=true`; otherwise it returns the
 //! document unchanged. `test.abort` aborts the process on the same
 //! condition (no unwinding: only a worker process survives it);
+//! `test.segv` writes through a null pointer on the same condition;
 //! `test.alloc` allocates and touches `megabytes` of memory. `test.wait` returns it unchanged after `seconds`,
 //! or fails as cancelled as soon as the host asks it to stop.
 
@@ -37,6 +38,11 @@ impl Plugin for Panicky {
                 "Aborts the process when the top-left sample is at full scale (test fixture).",
             )
             .param(ParamSpec::bool("always", "Always abort", false)),
+            FilterDescriptor::new(
+                "test.segv",
+                "Segfault on white",
+                "Dereferences a null pointer when the top-left sample is at full scale (test fixture).",
+            ),
             FilterDescriptor::new(
                 "test.alloc",
                 "Allocate",
@@ -76,6 +82,12 @@ impl Plugin for Panicky {
             Pixels::U8(v) => v.first() == Some(&u8::MAX),
             Pixels::U16(v) => v.first() == Some(&u16::MAX),
         };
+        if filter == "test.segv" {
+            if white {
+                null_write();
+            }
+            return Ok(doc);
+        }
         if filter == "test.abort" {
             if white || params.bool("always") == Some(true) {
                 std::process::abort();
@@ -87,6 +99,15 @@ impl Plugin for Panicky {
         }
         Ok(doc)
     }
+}
+
+/// What a buggy plugin does: write through a null pointer (SIGSEGV). Only
+/// this fixture may: it exists to prove the host survives it.
+#[allow(unsafe_code)]
+fn null_write() {
+    let p = std::hint::black_box(std::ptr::null_mut::<u8>());
+    // SAFETY: none — the crash is the point.
+    unsafe { p.write_volatile(1) };
 }
 
 restyle_sdk::export_plugin!(Panicky);
