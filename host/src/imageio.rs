@@ -124,9 +124,25 @@ fn limits() -> Limits {
     l
 }
 
+/// What an image file carries besides its pixels, for the outputs made
+/// from it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Metadata {
+    /// The ICC colour profile, carried to outputs whose format holds one.
+    pub icc: Option<Vec<u8>>,
+    /// Whether it had EXIF (not carried: its orientation was applied to
+    /// the pixels, and the rest would describe them wrongly).
+    pub exif: bool,
+}
+
 /// Read an image, keeping its bit depth (8 or 16; float becomes 16) and
 /// channels.
 pub fn read_image(path: &Path) -> Result<Image> {
+    read_image_with_metadata(path).map(|(i, _)| i)
+}
+
+/// [`read_image`], with the metadata outputs should carry.
+pub fn read_image_with_metadata(path: &Path) -> Result<(Image, Metadata)> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let decode_err = |message: String| Error::Decode {
         path: path.to_owned(),
@@ -153,6 +169,10 @@ pub fn read_image(path: &Path) -> Result<Image> {
     let orientation = decoder
         .orientation()
         .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let meta = Metadata {
+        icc: decoder.icc_profile().ok().flatten(),
+        exif: decoder.exif_metadata().ok().flatten().is_some(),
+    };
     let mut dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_err(e.to_string()))?;
     if format == Some(ImageFormat::Jpeg) && !jpeg_has_end(path) {
         return Err(decode_err(
@@ -162,7 +182,7 @@ pub fn read_image(path: &Path) -> Result<Image> {
         ));
     }
     dynamic.apply_orientation(orientation);
-    Ok(from_dynamic(dynamic))
+    Ok((from_dynamic(dynamic), meta))
 }
 
 /// Whether a JPEG file holds its end-of-image marker (FF D9) near its end.
@@ -261,6 +281,16 @@ pub fn write_image(path: &Path, img: &Image) -> Result<Vec<String>> {
 /// [`write_image`] up to its temp file: commit it (with the job's other
 /// outputs) to put it in place.
 pub fn prepare_image(path: &Path, img: &Image) -> Result<(Pending, Vec<String>)> {
+    prepare_image_with(path, img, &Metadata::default())
+}
+
+/// [`prepare_image`] carrying the input's ICC profile where the format
+/// holds one; the notes say what was dropped.
+pub fn prepare_image_with(
+    path: &Path,
+    img: &Image,
+    meta: &Metadata,
+) -> Result<(Pending, Vec<String>)> {
     let format = output_format(path)?;
     let mut notes = Vec::new();
     let mut d = to_dynamic(img);
@@ -290,14 +320,55 @@ pub fn prepare_image(path: &Path, img: &Image) -> Result<(Pending, Vec<String>)>
         }
         _ => {}
     }
+    if meta.exif {
+        notes.push(
+            "EXIF not carried: its orientation was applied to the pixels (camera, date and \
+             resolution fields are dropped)"
+                .to_owned(),
+        );
+    }
+    let encode_err = |e: image::ImageError| Error::Encode {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    let mut cursor = std::io::Cursor::new(Vec::new());
+    match &meta.icc {
+        None => d.write_to(&mut cursor, format).map_err(encode_err)?,
+        Some(icc) => {
+            use image::ImageEncoder;
+            // The same encoders and settings `write_to` picks, with the
+            // profile set.
+            macro_rules! with_icc {
+                ($enc:expr) => {{
+                    let mut enc = $enc;
+                    if enc.set_icc_profile(icc.clone()).is_err() {
+                        notes.push(format!(
+                            "ICC profile dropped: {format:?} output cannot hold it"
+                        ));
+                    }
+                    d.write_with_encoder(enc).map_err(encode_err)?
+                }};
+            }
+            match format {
+                ImageFormat::Png => with_icc!(image::codecs::png::PngEncoder::new(&mut cursor)),
+                ImageFormat::Jpeg => with_icc!(image::codecs::jpeg::JpegEncoder::new(&mut cursor)),
+                ImageFormat::WebP => {
+                    with_icc!(image::codecs::webp::WebPEncoder::new_lossless(&mut cursor))
+                }
+                // The TIFF encoder takes a profile, but it did not read back
+                // (image 0.25.10): said, not pretended.
+                _ => {
+                    notes.push(format!(
+                        "ICC profile dropped: {format:?} output cannot hold it"
+                    ));
+                    d.write_to(&mut cursor, format).map_err(encode_err)?
+                }
+            }
+        }
+    }
+    let bytes = cursor.into_inner();
     let pending = prepare_atomic(path, |w: &mut dyn Write| {
-        let mut cursor = std::io::Cursor::new(Vec::new());
-        d.write_to(&mut cursor, format).map_err(|e| Error::Encode {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
-        w.write_all(cursor.get_ref())
-            .map_err(|e| Error::io(path, e))
+        w.write_all(&bytes).map_err(|e| Error::io(path, e))
     })?;
     Ok((pending, notes))
 }
@@ -340,6 +411,31 @@ mod tests {
         png.extend(chunk(b"IDAT", &zlib(&rows)));
         png.extend(chunk(b"IEND", &[]));
         png
+    }
+
+    #[test]
+    fn the_icc_profile_is_carried_to_png_jpeg_and_webp_outputs() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("in.png");
+        std::fs::write(&input, png_with_icc(3000)).unwrap();
+        let (img, meta) = read_image_with_metadata(&input).unwrap();
+        assert_eq!(meta.icc.as_deref().map(<[u8]>::len), Some(3000));
+        for name in ["out.png", "out.jpg", "out.webp"] {
+            let out = dir.path().join(name);
+            let (pending, notes) = prepare_image_with(&out, &img, &meta).unwrap();
+            pending.commit().unwrap();
+            let (_, back) = read_image_with_metadata(&out).unwrap();
+            assert!(
+                back.icc == meta.icc,
+                "{name}: profile not carried ({notes:?})"
+            );
+        }
+        // TIFF: not carried, and the notes say so.
+        let (_, notes) = prepare_image_with(&dir.path().join("out.tif"), &img, &meta).unwrap();
+        assert!(
+            notes.iter().any(|n| n.contains("ICC profile dropped")),
+            "{notes:?}"
+        );
     }
 
     #[test]

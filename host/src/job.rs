@@ -10,7 +10,7 @@ use restyle_sdk::Document;
 use crate::curves_file::{prepare_curves, read_curves};
 use crate::error::{Error, Result};
 use crate::files::{commit_all, ensure_parent, refuse_overwriting_inputs, same_file};
-use crate::imageio::{is_image_path, output_format, prepare_image, read_image};
+use crate::imageio::{is_image_path, output_format, prepare_image_with, read_image_with_metadata};
 use crate::pipeline::{LoadedInputs, Plan};
 use crate::registry::Registry;
 use crate::services::{Services, level};
@@ -79,7 +79,7 @@ pub fn run_job_with(
     make_services: &dyn Fn(&str) -> Services,
 ) -> Result<Document> {
     files.check(plan)?;
-    let image = read_image(&files.input)?;
+    let (image, metadata) = read_image_with_metadata(&files.input)?;
     let mut doc = Document::new(image);
     if let Some(c) = &files.curves {
         let file = read_curves(c)?;
@@ -115,7 +115,7 @@ pub fn run_job_with(
     // Every output is written in full to its temp file before any is put
     // in place: a failing curves file leaves no image behind.
     ensure_parent(&files.output)?;
-    let (image, notes) = prepare_image(&files.output, &doc.image)?;
+    let (image, notes) = prepare_image_with(&files.output, &doc.image, &metadata)?;
     let mut outputs = vec![image];
     if let Some(s) = &files.save_curves {
         ensure_parent(s)?;
