@@ -319,6 +319,7 @@ struct Worker {
 impl Worker {
     fn start(iso: &Isolation) -> std::io::Result<Self> {
         let mut cmd = Command::new(&iso.exe);
+        cmd.env("RESTYLE_HOST_PID", std::process::id().to_string());
         if let Some(n) = iso.threads {
             cmd.env("RAYON_NUM_THREADS", n.max(1).to_string());
         }
@@ -552,6 +553,19 @@ pub fn serve(max_memory: u64, cancel: Arc<std::sync::atomic::AtomicBool>) -> i32
         // A crashing plugin must not leave multi-gigabyte core files in
         // the user's folder.
         let _ = rlimit::setrlimit(rlimit::Resource::CORE, 0, 0);
+    }
+    // A host killed outright (SIGKILL) takes its workers with it, even in
+    // the middle of a long filter.
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::process::{Signal, set_parent_process_death_signal};
+        let _ = set_parent_process_death_signal(Some(Signal::KILL));
+        let host = std::env::var("RESTYLE_HOST_PID")
+            .ok()
+            .and_then(|p| p.parse::<u32>().ok());
+        if host.is_some_and(|h| h != std::os::unix::process::parent_id()) {
+            return 0; // the host was gone before the signal was armed
+        }
     }
     #[cfg(not(unix))]
     let _ = max_memory;
