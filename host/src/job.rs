@@ -10,7 +10,9 @@ use restyle_sdk::Document;
 use crate::curves_file::{prepare_curves, read_curves};
 use crate::error::{Error, Result};
 use crate::files::{commit_all, ensure_parent, refuse_overwriting_inputs, same_file};
-use crate::imageio::{is_image_path, output_format, prepare_image_with, read_image_with_metadata};
+use crate::imageio::{
+    is_image_path, output_format, prepare_image, prepare_image_with, read_image_with_metadata,
+};
 use crate::pipeline::{LoadedInputs, Plan};
 use crate::registry::Registry;
 use crate::services::{Services, level};
@@ -120,6 +122,18 @@ pub fn run_job_with(
     if let Some(s) = &files.save_curves {
         ensure_parent(s)?;
         outputs.push(prepare_curves(s, &doc.curves_file())?);
+    }
+    // Images a filter handed over (detect's debug=DIR), under the same
+    // rules: never over an input or another output, all or none.
+    let read = plan.files_read();
+    let mut protected: Vec<&Path> = vec![&files.input, &files.output];
+    protected.extend(files.curves.iter().map(PathBuf::as_path));
+    protected.extend(files.save_curves.iter().map(PathBuf::as_path));
+    protected.extend(read.iter().map(PathBuf::as_path));
+    for (path, img) in doc.output_images() {
+        refuse_overwriting_inputs(&path, &protected)?;
+        ensure_parent(&path)?;
+        outputs.push(prepare_image(&path, img)?.0);
     }
     commit_all(outputs)?;
     if !notes.is_empty() {

@@ -388,6 +388,9 @@ impl Plan {
         make_services: &dyn Fn(&str) -> Services,
     ) -> Result<Document> {
         let many = self.steps.len() > 1;
+        // Images steps asked the host to write (debug images): kept to the
+        // end, written with the job's outputs.
+        let mut outputs = Vec::new();
         for (i, step) in self.steps.iter().enumerate().filter(|(_, s)| s.enabled) {
             let tag = if many {
                 format!("{label}: step {} ({})", i + 1, step.filter)
@@ -416,8 +419,13 @@ impl Plan {
                     },
                     other => other,
                 })?;
-            doc.aux.clear();
+            outputs.extend(
+                doc.aux
+                    .drain(..)
+                    .filter(|(n, _)| n.starts_with(restyle_sdk::document::OUTPUT_PREFIX)),
+            );
         }
+        doc.aux = outputs;
         Ok(doc)
     }
 }

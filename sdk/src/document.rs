@@ -69,4 +69,31 @@ impl Document {
     pub fn aux(&self, name: &str) -> Option<&AuxInput> {
         self.aux.iter().find(|(n, _)| n == name).map(|(_, a)| a)
     }
+
+    /// Hand the host an extra image to write (a debug image of a stage):
+    /// the host writes it with the job's other outputs, through a temp file
+    /// and a rename, only when every step worked, and never over an input.
+    /// Plugins do not write files themselves.
+    pub fn add_output_image(&mut self, path: &std::path::Path, image: Image) {
+        self.aux.push((
+            format!("{OUTPUT_PREFIX}{}", path.display()),
+            AuxInput {
+                image: Some(image),
+                curves: Vec::new(),
+                meta: Map::new(),
+            },
+        ));
+    }
+
+    /// The extra images a filter asked the host to write, with their paths.
+    pub fn output_images(&self) -> impl Iterator<Item = (std::path::PathBuf, &Image)> {
+        self.aux.iter().filter_map(|(n, a)| {
+            let path = n.strip_prefix(OUTPUT_PREFIX)?;
+            Some((std::path::PathBuf::from(path), a.image.as_ref()?))
+        })
+    }
 }
+
+/// How a returned aux entry names an image for the host to write
+/// ([`Document::add_output_image`]).
+pub const OUTPUT_PREFIX: &str = "output-file:";

@@ -198,3 +198,35 @@ fn templates_lists_the_cars_the_motorcycle_and_the_gas_cylinder_and_a_bad_templa
         "{all}"
     );
 }
+
+#[test]
+fn debug_images_are_written_by_the_host_with_the_outputs_and_never_over_an_input() {
+    let s = Scratch::new();
+    let dbg = s.file("stages");
+    std::fs::create_dir_all(&dbg).unwrap();
+    // The input itself is named like a stage image, in the debug folder.
+    let input = dbg.join("1-edges.png");
+    std::fs::copy(sample(), &input).unwrap();
+    let before = std::fs::read(&input).unwrap();
+    let r = run(s
+        .restyle(&[])
+        .args(["apply", "detect"])
+        .arg(&input)
+        .arg("-o")
+        .arg(s.file("out.png"))
+        .arg(format!("debug={}", dbg.display())));
+    assert_ne!(r.code, 0);
+    assert!(
+        r.stderr.contains("1-edges.png") && r.stderr.contains("over an input"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(
+        std::fs::read(&input).unwrap(),
+        before,
+        "the input is intact"
+    );
+    // All or none: neither the result nor the other stage images exist.
+    assert!(!s.file("out.png").exists());
+    assert_eq!(listing(&dbg), ["1-edges.png"]);
+}

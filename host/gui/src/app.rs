@@ -719,7 +719,37 @@ impl RestyleApp {
         match result {
             Err(_) if job.is_cancelled() => self.info("stopped"),
             Err(e) => self.error(e),
-            Ok(doc) => match job.purpose {
+            Ok(doc) => {
+                self.write_output_images(&doc);
+                self.finish_job(ctx, &job, doc)
+            }
+        }
+    }
+
+    /// Images a filter handed over to be written (detect's `debug=DIR`):
+    /// written as the command line writes them, never over the picture.
+    fn write_output_images(&mut self, doc: &restyle_sdk::Document) {
+        let picture = self.picture.as_ref().map(|p| p.path.clone());
+        for (path, img) in doc.output_images() {
+            if picture
+                .as_ref()
+                .is_some_and(|p| restyle_host::files::same_file(p, &path))
+            {
+                self.error(format!("{}: not written over the picture", path.display()));
+                continue;
+            }
+            let written = restyle_host::files::ensure_parent(&path)
+                .and_then(|()| restyle_host::imageio::write_image(&path, img));
+            match written {
+                Ok(_) => self.info(format!("wrote {}", path.display())),
+                Err(e) => self.error(e.to_string()),
+            }
+        }
+    }
+
+    fn finish_job(&mut self, ctx: &egui::Context, job: &Job, doc: restyle_sdk::Document) {
+        {
+            match job.purpose {
                 Purpose::Detect => {
                     if doc.curves.is_empty() {
                         let why = doc
@@ -746,7 +776,7 @@ impl RestyleApp {
                         }
                     }
                 }
-            },
+            }
         }
     }
 

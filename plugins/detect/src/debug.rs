@@ -19,86 +19,10 @@ use crate::raster::Rgbf;
 use crate::register::Deformation;
 use crate::select::PointIndex;
 
-/// The stage images this folder got from `detect debug=`, one name a line:
-/// only those are ever replaced, so a picture of the user's that happens to
-/// be named like a stage image (`1-edges.png`: perhaps the very input) is
-/// left alone.
-const MANIFEST: &str = ".restyle-debug";
-
-fn ours(dir: &Path, name: &str) -> bool {
-    use std::io::Read;
-    let mut text = String::new();
-    let read = std::fs::File::open(dir.join(MANIFEST))
-        .and_then(|f| f.take(1 << 20).read_to_string(&mut text));
-    read.is_ok() && text.lines().any(|l| l == name)
-}
-
-fn claim(dir: &Path, name: &str) {
-    use std::io::Write;
-    if ours(dir, name) {
-        return;
-    }
-    // One short append: whole lines even with several writers.
-    if let Ok(mut f) = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(dir.join(MANIFEST))
-    {
-        let _ = f.write_all(format!("{name}\n").as_bytes());
-    }
-}
-
-/// Write `img` as `dir/name` through a temp file beside it. The temp's
-/// name is unpredictable (process, time, a counter; the host's
-/// `.restyle-<pid>-…tmp` pattern, so its stale-temp sweep knows it) and it
-/// is created exclusively, which never follows a link planted there; the
-/// rename then replaces `name` itself, never what a link there points to.
-fn write_new(dir: &Path, name: &str, img: &image::RgbaImage) -> Result<(), String> {
-    use std::io::Write;
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.subsec_nanos());
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let tmp = dir.join(format!(
-        ".restyle-{}-{nanos:08x}{n}-{name}.tmp",
-        std::process::id()
-    ));
-    let target = dir.join(name);
-    if target.symlink_metadata().is_ok() && !ours(dir, name) {
-        return Err(format!(
-            "{} exists and is no stage image an earlier debug run wrote: not replaced \
-             (choose an empty folder for debug=)",
-            target.display()
-        ));
-    }
-    let result = (|| {
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-            .map_err(|e| e.to_string())?;
-        let mut out = std::io::BufWriter::new(file);
-        img.write_to(&mut out, image::ImageFormat::Png)
-            .map_err(|e| e.to_string())?;
-        out.flush().map_err(|e| e.to_string())?;
-        drop(out);
-        std::fs::rename(&tmp, &target).map_err(|e| e.to_string())
-    })();
-    match &result {
-        Ok(()) => claim(dir, name),
-        Err(_) => {
-            let _ = std::fs::remove_file(&tmp);
-        }
-    }
-    result
-}
-
-/// Where stage images go, if anywhere.
+/// Where stage images go, if anywhere, and those drawn so far.
 pub struct Debug {
     dir: Option<PathBuf>,
-    errors: RefCell<Vec<String>>,
+    images: RefCell<Vec<(PathBuf, restyle_sdk::Image)>>,
 }
 
 struct Canvas(Pixmap);
@@ -197,28 +121,17 @@ fn red() -> Color {
 }
 
 impl Debug {
-    /// Stage images into `dir` (created if missing), or nowhere.
+    /// Stage images for `dir`, or none.
     pub fn new(dir: Option<&Path>) -> Self {
-        let mut d = Self {
+        Self {
             dir: dir.map(Path::to_owned),
-            errors: RefCell::new(Vec::new()),
-        };
-        if let Some(dir) = &d.dir
-            && let Err(e) = std::fs::create_dir_all(dir)
-        {
-            // One warning, then no more attempts.
-            d.errors.borrow_mut().push(format!(
-                "debug images: cannot create {}: {e}",
-                dir.display()
-            ));
-            d.dir = None;
+            images: RefCell::new(Vec::new()),
         }
-        d
     }
 
-    /// Problems met while writing, for the detection's warnings.
-    pub fn errors(&self) -> Vec<String> {
-        std::mem::take(&mut self.errors.borrow_mut())
+    /// The stage images drawn, each with the path it is to be written to.
+    pub fn take_images(&self) -> Vec<(PathBuf, restyle_sdk::Image)> {
+        std::mem::take(&mut self.images.borrow_mut())
     }
 
     fn on(&self) -> bool {
@@ -227,18 +140,16 @@ impl Debug {
 
     fn save(&self, name: &str, c: Canvas) {
         let Some(dir) = &self.dir else { return };
-        let path = dir.join(name);
         let (w, h) = (c.0.width(), c.0.height());
-        let rgba = c.0.data().to_vec();
-        let written = image::RgbaImage::from_raw(w, h, rgba)
-            .ok_or_else(|| "buffer size".to_string())
-            .and_then(|img| write_new(dir, name, &img));
-        if let Err(e) = written {
-            self.errors.borrow_mut().push(format!(
-                "debug images: cannot write {}: {e}",
-                path.display()
-            ));
-        }
+        // Opaque canvases: premultiplied equals straight RGBA.
+        let img = restyle_sdk::Image::new(
+            w,
+            h,
+            restyle_sdk::ColorLayout::Rgba,
+            restyle_sdk::Pixels::U8(c.0.data().to_vec()),
+        )
+        .expect("a canvas's own size");
+        self.images.borrow_mut().push((dir.join(name), img));
     }
 
     /// Stage 1: edge pixels, white on black.
@@ -360,52 +271,5 @@ impl Debug {
             c.dot([p[0] / scale, p[1] / scale], 6.0, Color::BLACK);
         }
         self.save("6-curves.png", c);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[cfg(unix)]
-    #[test]
-    fn a_stage_image_never_writes_through_a_planted_link() {
-        let dir = std::env::temp_dir().join(format!("restyle-debug-links-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let victim = dir.join("victim.txt");
-        std::fs::write(&victim, "keep me").unwrap();
-        // A link where the old fixed temp name was, at the victim.
-        std::os::unix::fs::symlink(&victim, dir.join(".1-edges.png.tmp")).unwrap();
-        let img = image::RgbaImage::from_pixel(4, 3, image::Rgba([9, 8, 7, 255]));
-        write_new(&dir, "1-edges.png", &img).unwrap();
-        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
-        // A link, or a file of the user's, at a stage image's name is not
-        // replaced: only what an earlier run wrote is.
-        std::os::unix::fs::symlink(&victim, dir.join("2-chains.png")).unwrap();
-        let e = write_new(&dir, "2-chains.png", &img).unwrap_err();
-        assert!(e.contains("not replaced"), "{e}");
-        std::fs::write(dir.join("3-pieces.png"), "the user's").unwrap();
-        assert!(write_new(&dir, "3-pieces.png", &img).is_err());
-        assert_eq!(
-            std::fs::read_to_string(dir.join("3-pieces.png")).unwrap(),
-            "the user's"
-        );
-        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
-        // A second run replaces its own stage image.
-        write_new(&dir, "1-edges.png", &img).unwrap();
-        let written = dir.join("1-edges.png");
-        assert!(!written.symlink_metadata().unwrap().file_type().is_symlink());
-        assert_eq!(image::open(&written).unwrap().to_rgba8(), img);
-        let leftovers: Vec<_> = std::fs::read_dir(&dir)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| {
-                let n = e.file_name().to_string_lossy().into_owned();
-                n.starts_with(".restyle-") && n.ends_with(".tmp")
-            })
-            .collect();
-        assert!(leftovers.is_empty(), "{leftovers:?}");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -94,6 +94,9 @@ pub struct Detection {
     pub timings: Vec<(&'static str, f64)>,
     /// Things a user should know.
     pub warnings: Vec<String>,
+    /// Stage images for `debug=DIR`, with their paths, for the host to
+    /// write.
+    pub debug_images: Vec<(std::path::PathBuf, restyle_sdk::Image)>,
     /// Id of the template that was used.
     pub template: String,
     /// Every template tried with its confidence, best first.
@@ -376,7 +379,7 @@ fn detect_pass(
         .collect();
     out.margin = ranking.get(1).map(|&(_, c)| ranking[0].1 - c);
     out.timings = clock.timings;
-    out.warnings.extend(dbg.errors());
+    out.debug_images = dbg.take_images();
     out
 }
 

@@ -191,7 +191,10 @@ pub fn detect_document(
     if let Some(d) = params.str("debug").filter(|d| !d.is_empty()) {
         opts.debug = Some(d.into());
     }
-    let found = detect_any(&doc.image, &templates, &opts, host);
+    let mut found = detect_any(&doc.image, &templates, &opts, host);
+    for (path, img) in std::mem::take(&mut found.debug_images) {
+        doc.add_output_image(&path, img);
+    }
     if found.cancelled {
         return Err(restyle_sdk::plugin::Cancelled.into());
     }

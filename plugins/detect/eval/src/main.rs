@@ -272,6 +272,26 @@ fn main() {
             let t = Instant::now();
             let found = detect_any(&img, &templates, &opts, &Host::detached());
             let ms = t.elapsed().as_secs_f64() * 1e3;
+            // Detection hands its stage images back; a host writes them,
+            // and so does this tool.
+            for (path, stage) in &found.debug_images {
+                let restyle_sdk::Pixels::U8(px) = stage.pixels() else {
+                    continue;
+                };
+                let saved = path
+                    .parent()
+                    .map_or(Ok(()), std::fs::create_dir_all)
+                    .map_err(|e| e.to_string())
+                    .and_then(|()| {
+                        image::RgbaImage::from_raw(stage.width(), stage.height(), px.clone())
+                            .ok_or_else(|| "buffer size".to_owned())?
+                            .save(path)
+                            .map_err(|e| e.to_string())
+                    });
+                if let Err(e) = saved {
+                    eprintln!("detect-eval: {}: {e}", path.display());
+                }
+            }
             drop(img);
             stages.push(format!(
                 "{name}: {}",
