@@ -290,7 +290,7 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
                 return Ok(if help { 0 } else { 2 });
             };
             let mut reg = load_registry(if help { Verbosity::Quiet } else { v });
-            isolate_if(&mut reg, isolate, max_memory.as_deref(), None)?;
+            isolate_if(&mut reg, isolate, max_memory.as_deref())?;
             if help {
                 let (_, d) = reg.find(&filter)?;
                 print!("{}", help::filter_help(d));
@@ -325,7 +325,7 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             max_memory,
         } => {
             let mut reg = load_registry(v);
-            isolate_if(&mut reg, isolate, max_memory.as_deref(), None)?;
+            isolate_if(&mut reg, isolate, max_memory.as_deref())?;
             let mut plan = read_pipeline(&pipeline, &reg)?;
             plan.require_curves |= require_curves;
             give_inputs(&mut plan, &reg, &given)?;
@@ -351,9 +351,7 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
             max_memory,
         } => {
             let mut reg = load_registry(v);
-            // Each plugin library has its own thread pool, one thread per
-            // core, in-process as in a worker: workers keep that default.
-            isolate_if(&mut reg, !in_process, max_memory.as_deref(), None)?;
+            isolate_if(&mut reg, !in_process, max_memory.as_deref())?;
             let mut plan = read_pipeline(&pipeline, &reg)?;
             plan.require_curves |= require_curves;
             give_inputs(&mut plan, &reg, &given)?;
@@ -405,14 +403,8 @@ fn dispatch(cli: Cli, cancel: &Arc<AtomicBool>) -> Result<i32> {
     }
 }
 
-/// Turn on worker processes (with their memory limit) when asked; `share`
-/// is how many threads each worker's filters may use.
-fn isolate_if(
-    reg: &mut Registry,
-    on: bool,
-    max_memory: Option<&str>,
-    share: Option<usize>,
-) -> Result<()> {
+/// Turn on worker processes (with their memory limit) when asked.
+fn isolate_if(reg: &mut Registry, on: bool, max_memory: Option<&str>) -> Result<()> {
     let limit = match max_memory {
         Some(t) => {
             crate::worker::parse_size(t).map_err(|e| Error::Usage(format!("--max-memory {e}")))?
@@ -428,9 +420,8 @@ fn isolate_if(
         }
         return Ok(());
     }
-    let mut iso = crate::worker::Isolation::this_executable(limit)
+    let iso = crate::worker::Isolation::this_executable(limit)
         .map_err(|e| Error::Usage(format!("cannot find this executable to start workers: {e}")))?;
-    iso.threads = share;
     reg.isolate(Some(iso));
     Ok(())
 }

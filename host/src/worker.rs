@@ -33,9 +33,6 @@ pub struct Isolation {
     pub exe: PathBuf,
     /// Each worker's address-space limit, bytes.
     pub max_memory: u64,
-    /// Threads a worker's filters may use (`None`: one per core, as each
-    /// plugin library's own thread pool has in-process too).
-    pub threads: Option<usize>,
 }
 
 impl Isolation {
@@ -44,7 +41,6 @@ impl Isolation {
         Ok(Self {
             exe: std::env::current_exe()?,
             max_memory,
-            threads: None,
         })
     }
 }
@@ -118,10 +114,6 @@ fn write_frame(w: &mut dyn Write, kind: u8, payload: &[u8]) -> std::io::Result<(
     w.flush()
 }
 
-fn layout_name(l: ColorLayout) -> &'static str {
-    l.name()
-}
-
 fn layout_of(name: &str) -> Result<ColorLayout, String> {
     [
         ColorLayout::Gray,
@@ -138,7 +130,7 @@ fn layout_of(name: &str) -> Result<ColorLayout, String> {
 fn image_head(img: &Image) -> Value {
     json!({
         "width": img.width(), "height": img.height(),
-        "layout": layout_name(img.layout()), "bit_depth": img.bit_depth(),
+        "layout": img.layout().name(), "bit_depth": img.bit_depth(),
     })
 }
 
@@ -320,9 +312,6 @@ impl Worker {
     fn start(iso: &Isolation) -> std::io::Result<Self> {
         let mut cmd = Command::new(&iso.exe);
         cmd.env("RESTYLE_HOST_PID", std::process::id().to_string());
-        if let Some(n) = iso.threads {
-            cmd.env("RAYON_NUM_THREADS", n.max(1).to_string());
-        }
         let mut child = cmd
             .arg("worker")
             .arg("--max-memory")

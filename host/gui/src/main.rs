@@ -85,7 +85,6 @@ fn main() -> ExitCode {
                 Some(exe) => registry.isolate(Some(restyle_host::worker::Isolation {
                     exe,
                     max_memory: restyle_host::worker::default_max_memory(),
-                    threads: None,
                 })),
                 None => eprintln!(
                     "restyle gui: warning: no `restyle` next to this executable: filters run \
