@@ -544,20 +544,24 @@ pub fn serve(max_memory: u64, cancel: Arc<std::sync::atomic::AtomicBool>) -> i32
         let _ = rlimit::setrlimit(rlimit::Resource::CORE, 0, 0);
     }
     // A host killed outright (SIGKILL) takes its workers with it, even in
-    // the middle of a long filter.
-    #[cfg(target_os = "linux")]
+    // the middle of a long filter: a watcher notices the host is gone (the
+    // worker was re-parented). Not PR_SET_PDEATHSIG: that fires when the
+    // host *thread* that started the worker ends, and workers outlive the
+    // window's job threads.
+    #[cfg(unix)]
+    if let Some(host) = std::env::var("RESTYLE_HOST_PID")
+        .ok()
+        .and_then(|p| p.parse::<u32>().ok())
     {
-        use rustix::process::{Signal, set_parent_process_death_signal};
-        let _ = set_parent_process_death_signal(Some(Signal::KILL));
-        let host = std::env::var("RESTYLE_HOST_PID")
-            .ok()
-            .and_then(|p| p.parse::<u32>().ok());
-        if host.is_some_and(|h| h != std::os::unix::process::parent_id()) {
-            return 0; // the host was gone before the signal was armed
-        }
+        std::thread::spawn(move || {
+            loop {
+                if std::os::unix::process::parent_id() != host {
+                    std::process::exit(1);
+                }
+                std::thread::sleep(Duration::from_millis(250));
+            }
+        });
     }
-    #[cfg(not(unix))]
-    let _ = max_memory;
     let registry = crate::registry::Registry::discover();
     let out: Out = Arc::new(Mutex::new(BufWriter::with_capacity(1 << 20, raw_stdout())));
     let mut input = BufReader::new(std::io::stdin());

@@ -110,3 +110,37 @@ fn apply_isolates_on_request_and_the_memory_limit_holds() {
     r.expect_code(2);
     assert!(r.stderr.contains("add --isolate"), "{}", r.stderr);
 }
+
+#[test]
+fn a_worker_started_on_a_thread_that_ended_still_serves_the_next_call() {
+    // The window starts workers from short-lived job threads; a worker tied
+    // to the life of that thread (PR_SET_PDEATHSIG) was killed with it.
+    use restyle_host::registry::Registry;
+    use restyle_host::services::{Quiet, Services};
+    use std::sync::Arc;
+    let mut reg = Registry::load_from(vec![profile_dir().join("plugins")]);
+    reg.isolate(Some(restyle_host::worker::Isolation {
+        exe: restyle_bin(),
+        max_memory: 1 << 30,
+    }));
+    let reg = Arc::new(reg);
+    let doc = || {
+        restyle_sdk::Document::new(restyle_sdk::Image::blank(
+            8,
+            6,
+            restyle_sdk::ColorLayout::Rgb,
+            8,
+        ))
+    };
+    let services = || Services::new("test", Arc::new(Quiet::default()));
+    let (_, desc) = reg.find("overlay").unwrap();
+    let params = desc.resolve([]).unwrap();
+    let (r2, p2) = (reg.clone(), params.clone());
+    std::thread::spawn(move || r2.apply("overlay", doc(), &p2, &services()).map(|_| ()))
+        .join()
+        .unwrap()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let out = reg.apply("overlay", doc(), &params, &services());
+    assert!(out.is_ok(), "{:?}", out.err());
+}
