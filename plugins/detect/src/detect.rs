@@ -402,6 +402,15 @@ fn facing(prepared: &[Result<Prepared, Box<Detection>>]) -> Option<&'static str>
         return None;
     }
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        // One line per placement, for weighing facing cues offline.
+        for p in prepared.iter().flatten() {
+            for f in &p.fits {
+                eprintln!(
+                    "facing-trace {} {} chamfer {:.5} score {:.4} top {:?}",
+                    p.out.template, f.front_is, f.chamfer, f.score, p.top_vote
+                );
+            }
+        }
         let votes: Vec<_> = prepared.iter().flatten().map(|p| p.top_vote).collect();
         eprintln!(
             "facing: cost left {l:.5} right {r:.5} (relative margin {:.3}), roof-top votes {votes:?}",
@@ -531,7 +540,9 @@ fn finish(
     let mut points = Vec::new();
     for piece in &merged {
         for (&pos, tangent) in piece.points.iter().zip(piece.tangents()) {
-            points.push(EdgePoint { pos, tangent });
+            if anchor.above_ground(pos) {
+                points.push(EdgePoint { pos, tangent });
+            }
         }
     }
     let distances = DistanceMap::new(&points, w as usize, h as usize);
@@ -1332,21 +1343,55 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_filled_shapes_outline_is_one_edge() {
+        // Enlarged to the working size, a hard-edged shape's outline drew
+        // a second ridge 2 px outside the first (the capsule's ends came
+        // out as two concentric arcs), when each pixel chose its scale on
+        // its own.
+        let img = capsule();
+        let work = raster::working(&img);
+        let e = edges::detect(&work.rgb, &EdgeParams::default());
+        let k = work.scale.recip();
+        let (l, r, cy, rc) = (150.0 * k, 1050.0 * k, 560.0 * k, 90.0 * k);
+        let mut off = Vec::new();
+        for y in 0..e.height {
+            for x in 0..e.width {
+                if e.edge[y * e.width + x] {
+                    let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                    let cx = px.clamp(l + rc, r - rc);
+                    let d = ((px - cx).hypot(py - cy) - rc).abs();
+                    if d > 1.5 {
+                        off.push((x, y, d));
+                    }
+                }
+            }
+        }
+        assert!(
+            off.is_empty(),
+            "{} edge pixels off the outline: {:?}",
+            off.len(),
+            &off[..off.len().min(5)]
+        );
+    }
+
+    #[test]
     fn round_ends_with_nothing_beyond_them_are_not_wheels() {
         let img = capsule();
         let work = raster::working(&img);
         let edges = edges::detect(&work.rgb, &EdgeParams::default());
         let w = work.rgb.width() as f64;
-        let cands = hough::circles(&edges, 0.02 * w, 0.15 * w, 40);
-        let size = (w, work.rgb.height() as f64);
-        // The ends pass every circle and pair test …
-        let corners = hough::wheel_pair(&cands, size, [0.08, 0.16], 0.12, &|_, _| true)
-            .expect("the ends look like a wheel pair");
+        // The ends, at working scale: half circles a car's tyres could be,
+        // as far apart as a car's axles …
+        let end = |cx: f64| Circle {
+            cx: cx * work.scale.recip(),
+            cy: 560.0 * work.scale.recip(),
+            r: 90.0 * work.scale.recip(),
+            score: 0.5,
+        };
+        let (l, r) = (end(240.0), end(960.0));
+        assert!(r.cx - l.cx > 0.3 * w && l.r > 0.03 * w);
         // … but the body does not run on past them.
-        assert_eq!(
-            hough::overhangs(&edges, &corners.left, &corners.right),
-            [0, 0]
-        );
+        assert_eq!(hough::overhangs(&edges, &l, &r), [0, 0]);
         let t = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
         let d = detect(&img, &t, &Options::default(), &Host::detached());
         assert!(d.wheels.is_empty() && d.curves.is_empty(), "{:?}", d.wheels);
@@ -1354,6 +1399,21 @@ pub(crate) mod tests {
         let car = drawing_of(&t);
         let found = detect(&car, &t, &Options::default(), &Host::detached());
         assert_eq!(found.wheels.len(), 2);
+        let car_work = raster::working(&car);
+        let at_work = |c: &Circle| Circle {
+            cx: c.cx / car_work.scale,
+            cy: c.cy / car_work.scale,
+            r: c.r / car_work.scale,
+            ..*c
+        };
+        let car_edges = edges::detect(&car_work.rgb, &EdgeParams::default());
+        let mut ends: Vec<Circle> = found.wheels.iter().map(at_work).collect();
+        ends.sort_by(|a, b| a.cx.total_cmp(&b.cx));
+        let [a, b] = hough::overhangs(&car_edges, &ends[0], &ends[1]);
+        assert!(
+            a.min(b) > 0,
+            "the car's body runs on past both wheels: {a}, {b}"
+        );
     }
 
     /// The motorcycle template, as shipped.

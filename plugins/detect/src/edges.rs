@@ -135,18 +135,28 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
     };
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     // The two scales are independent: one per core.
-    let ((mut mag, mut ang), (m2, a2)) =
+    let ((m1, a1), (m2, a2)) =
         rayon::join(|| gradient(rgb, p.sigmas[0]), || gradient(rgb, p.sigmas[1]));
-    for i in 0..w * h {
-        // Coarse scale only where it clearly beats the fine one, so sharp
-        // edges keep their fine-scale position.
-        if m2[i] > 1.25 * mag[i] {
-            mag[i] = m2[i];
-            ang[i] = a2[i];
+    // Coarse scale only where it clearly beats the fine one, so sharp
+    // edges keep their fine-scale position. Compared by each scale's
+    // strongest response nearby (±3 px, the coarse blur), not pixel by
+    // pixel: beside a sharp edge the fine response falls off faster, and
+    // a per-pixel choice switched to the coarse scale 2 px off, a false
+    // ridge along every sharp edge (a cut-out's outline came out doubled,
+    // and the chains between the two ridges fell apart at junctions).
+    let (n1, n2) = rayon::join(|| local_max(&m1, w, h, 3), || local_max(&m2, w, h, 3));
+    let coarse: Vec<bool> = (0..w * h).map(|i| n2[i] > 1.25 * n1[i]).collect();
+    let pick = |i: usize| {
+        if coarse[i] {
+            (m2[i], a2[i])
+        } else {
+            (m1[i], a1[i])
         }
-    }
-    // Non-maximum suppression with interpolated neighbours across the edge.
-    let sample = |x: f32, y: f32| -> f32 {
+    };
+    let (mag, ang): (Vec<f32>, Vec<[f32; 2]>) = (0..w * h).map(pick).unzip();
+    // Non-maximum suppression with interpolated neighbours across the
+    // edge, each pixel against its own scale's neighbours.
+    let sample = |field: &[f32], x: f32, y: f32| -> f32 {
         // floor by a biased truncation (x, y ≥ −1 here): `floor` is a libm
         // call on baseline x86-64, and NMS makes millions of these.
         let (x0, y0) = ((x + 2.0) as isize - 2, (y + 2.0) as isize - 2);
@@ -155,7 +165,7 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
             if xx < 0 || yy < 0 || xx as usize >= w || yy as usize >= h {
                 0.0
             } else {
-                mag[yy as usize * w + xx as usize]
+                field[yy as usize * w + xx as usize]
             }
         };
         g(x0, y0) * (1.0 - fx) * (1.0 - fy)
@@ -177,7 +187,8 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
                 }
                 let [c, s] = ang[i];
                 let (fx, fy) = (x as f32, y as f32);
-                if m >= sample(fx + c, fy + s) && m > sample(fx - c, fy - s) {
+                let field: &[f32] = if coarse[i] { &m2 } else { &m1 };
+                if m >= sample(field, fx + c, fy + s) && m > sample(field, fx - c, fy - s) {
                     *out = m;
                 }
             }
@@ -212,6 +223,28 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
         direction: ang,
         edge,
     }
+}
+
+/// The largest value within `r` pixels (a square window), separably.
+fn local_max(v: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
+    let mut rows = vec![0.0f32; w * h];
+    rows.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, out)| {
+            let row = &v[y * w..(y + 1) * w];
+            for (x, o) in out.iter_mut().enumerate() {
+                let (a, b) = (x.saturating_sub(r), (x + r + 1).min(w));
+                *o = row[a..b].iter().copied().fold(0.0, f32::max);
+            }
+        });
+    let mut out = vec![0.0f32; w * h];
+    out.par_chunks_mut(w.max(1)).enumerate().for_each(|(y, o)| {
+        let (a, b) = (y.saturating_sub(r), (y + r + 1).min(h));
+        for (x, cell) in o.iter_mut().enumerate() {
+            *cell = (a..b).map(|yy| rows[yy * w + x]).fold(0.0, f32::max);
+        }
+    });
+    out
 }
 
 /// Zhang–Suen thinning: non-maximum suppression leaves diagonal edges two
@@ -291,6 +324,67 @@ mod tests {
             let cols: Vec<usize> = (0..60).filter(|&x| e.edge[y * 60 + x]).collect();
             assert_eq!(cols.len(), 1, "row {y}: {cols:?}");
             assert!((29..=30).contains(&cols[0]));
+        }
+    }
+
+    #[test]
+    fn a_sharp_step_is_one_edge_not_two() {
+        // Where the coarse scale takes over beside a sharp edge, the mixed
+        // magnitude steps up; a per-pixel choice of scale kept that step as
+        // a second ridge 2 px off (an enlarged cut-out's outline doubled).
+        for (angle, dark, light) in [
+            (0.0f32, 0.0, 1.0),
+            (32.0, 0.1, 0.7),
+            (45.0, 0.3, 0.9),
+            (60.0, 0.0, 1.0),
+        ] {
+            let (s, c) = angle.to_radians().sin_cos();
+            // Signed distance from a line through (60, 40); the step ramps
+            // over 2.5 px, as an enlarged picture's edges do.
+            let img = Rgbf::from_fn(120, 80, |x, y| {
+                let d = (x as f32 + 0.5 - 60.0) * s - (y as f32 + 0.5 - 40.0) * c;
+                let t = (d / 2.5 + 0.5).clamp(0.0, 1.0);
+                image::Rgb([dark + (light - dark) * t; 3])
+            });
+            let e = detect(&img, &EdgeParams::default());
+            // Every edge pixel away from the border lies on the line …
+            let mut on = Vec::new();
+            for y in 10..70 {
+                for x in 10..110 {
+                    if e.is_edge(x, y) {
+                        let d = (x as f32 + 0.5 - 60.0) * s - (y as f32 + 0.5 - 40.0) * c;
+                        assert!(
+                            d.abs() <= 1.2,
+                            "{angle}°, {dark}–{light}: an edge {d:.1} px off at ({x}, {y})"
+                        );
+                        on.push((x, y));
+                    }
+                }
+            }
+            // … and the line is drawn without gaps.
+            for k in -20i32..=20 {
+                let (px, py) = (60.0 + k as f32 * c, 40.0 + k as f32 * s);
+                let near = on
+                    .iter()
+                    .any(|&(x, y)| (x as f32 + 0.5 - px).hypot(y as f32 + 0.5 - py) < 1.6);
+                assert!(near, "{angle}°, {dark}–{light}: a gap at {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_drawn_stroke_is_its_two_sides() {
+        // A dark line: one edge each side, no more.
+        for width in [2usize, 3, 5, 8] {
+            let img = Rgbf::from_fn(80, 60, |_, y| {
+                let inside = (28..28 + width).contains(&(y as usize));
+                image::Rgb([if inside { 0.08 } else { 1.0 }; 3])
+            });
+            let e = detect(&img, &EdgeParams::default());
+            for x in 8..72 {
+                let rows: Vec<usize> = (0..60).filter(|&y| e.edge[y * 80 + x]).collect();
+                assert_eq!(rows.len(), 2, "width {width}, column {x}: {rows:?}");
+            }
         }
     }
 

@@ -115,7 +115,7 @@ fn votes_at(
                 }
             }
             let score = sum as f64 / circumference;
-            if score < 0.25 {
+            if score < crate::tuning::CIRCLE_SUPPORT {
                 continue;
             }
             found.push(Circle {
@@ -374,9 +374,9 @@ pub fn wheel_pair(
                 // details (lamps, holes, handles).
                 || dx < 0.3 * width
                 || mean_r < 0.03 * width
-                // A wheel shows most of its outline; a square corner
-                // draws less than a third of a circle.
-                || l.score.min(r.score) < 0.3
+                // A wheel shows most of its outline; where the share
+                // needed comes from: [`crate::tuning::CIRCLE_SUPPORT`].
+                || l.score.min(r.score) < crate::tuning::WHEEL_SUPPORT
                 || !accept(&l, &r)
             {
                 continue;

@@ -9,6 +9,24 @@
 //! (issue 14). A second synthetic set (`--seed 2`) is held out: no
 //! constant is chosen on it, it checks the choice.
 
+/// Share of a circle's circumference that must vote for it to be a wheel
+/// candidate (`hough::circles`), and the share each wheel of a pair needs
+/// ([`WHEEL_SUPPORT`]; a square corner draws less than a third of a
+/// circle). They were 0.25 and 0.3 while every sharp edge was drawn twice
+/// (the edge detector's scale seam, fixed 2026-12-17), which doubled the
+/// votes of sharp outlines; with one edge per outline they are about 0.6
+/// of that. Over the real set and synthetic seeds 1 and 2 (commit after
+/// 5868e86, one run each) at 0.25/0.3, 0.2/0.24 and 0.15/0.18: both wheels
+/// within the targets 5/6, 5/6, 5/6 (the orchard photo's rear tyre is
+/// grown onto grass at each), seed 1 175 / 177 / 179 of 279, seed 2
+/// 155 / 157 / 158 of 253; all targets seed 1 85 / 85 / 86, seed 2
+/// 66 / 67 / 67; negatives rejected 17/21 and 42/47 at each. Seed 2 is
+/// held out, and it agrees.
+pub const CIRCLE_SUPPORT: f64 = 0.15;
+
+/// See [`CIRCLE_SUPPORT`].
+pub const WHEEL_SUPPORT: f64 = 0.18;
+
 /// ε of the log-brightness edges used first on a dark picture.
 pub const LOG_EPSILON: f32 = 0.1;
 
@@ -134,3 +152,17 @@ pub const FACING_COVERAGE: f64 = 0.5;
 /// seed 1 35 / 34 / 39 / 43 / 47 of 250, seed 2 38 / 39 / 41 / 45 / 51 of
 /// 220, real set 0 at each.
 pub const FACING_TIE: f64 = 0.02;
+
+/// How far below the line through the tyres' lowest points (in tyre
+/// radii) an edge still counts as the product's
+/// ([`crate::anchor::AnchorFound::above_ground`]): the tyres' own
+/// bottoms, blurred or in perspective, reach a little below it; a ground
+/// shadow's far edge lies further down. Not chosen on a picture: a
+/// quarter radius was the first value tried. Without the filter (on a
+/// first version of the 2026-12-17 edge fix) the rocker line was within 1.5 % on 123 of 230
+/// (seed 1) and 102 of 207 (seed 2) pictures, with it 132 and 113. At
+/// 0.1 / 0.25 / 0.6 (circle support still 0.25/0.3): rocker 128 / 128 /
+/// 115 and 108 / 107 / 99, all targets 84 / 85 / 80 and 67 / 66 / 64,
+/// both wheels 174 / 175 / 171 and 154 / 155 / 151; the real set the same
+/// at each.
+pub const BELOW_GROUND: f64 = 0.25;

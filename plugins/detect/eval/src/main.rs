@@ -269,6 +269,9 @@ fn main() {
             if let Some(d) = &debug {
                 opts.debug = Some(d.join(Path::new(name).file_stem().unwrap_or_default()));
             }
+            if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+                eprintln!("trace-image {name}");
+            }
             let t = Instant::now();
             let found = detect_any(&img, &templates, &opts, &Host::detached());
             let ms = t.elapsed().as_secs_f64() * 1e3;
