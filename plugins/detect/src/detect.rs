@@ -1305,6 +1305,37 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_weak_ring_just_outside_a_tyre_is_not_the_tyre() {
+        // Each wheel: its tyre at 80 px and, 12 % out, a sparse ring
+        // (grass or a shadow rippling the profile). The
+        // largest pair would take the ripples.
+        let (l, r) = ([100.0, 50.0], [300.0, 50.0]);
+        let mut edges = rings(&[(l, &[80.0]), (r, &[80.0])]);
+        for c in [l, r] {
+            for k in (0..720).step_by(6) {
+                let a = k as f64 * std::f64::consts::PI / 720.0;
+                let (x, y) = (c[0] + 90.0 * a.cos(), c[1] + 90.0 * a.sin());
+                let i = y as usize * edges.width + x as usize;
+                edges.edge[i] = true;
+                edges.direction[i] = [a.cos() as f32, a.sin() as f32];
+            }
+        }
+        let circle = |c: [f64; 2]| Circle {
+            cx: c[0],
+            cy: c[1],
+            r: 45.0,
+            score: 1.0,
+        };
+        let found = tyre_radii(&edges, circle(l));
+        assert!(found.iter().all(|&x| x < 86), "{found:?}");
+        let (a, b) = tyres_of(&edges, circle(l), circle(r));
+        assert!(
+            (a.r - 80.0).abs() < 2.5 && (b.r - 80.0).abs() < 2.5,
+            "{a:?} {b:?}"
+        );
+    }
+
+    #[test]
     fn short_pieces_are_dropped_long_ones_kept() {
         let piece = |len: f64| {
             let points: Vec<[f64; 2]> = (0..=10).map(|k| [k as f64 * len / 10.0, 5.0]).collect();

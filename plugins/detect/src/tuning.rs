@@ -166,3 +166,17 @@ pub const FACING_TIE: f64 = 0.02;
 /// both wheels 174 / 175 / 171 and 154 / 155 / 151; the real set the same
 /// at each.
 pub const BELOW_GROUND: f64 = 0.25;
+
+/// A tyre candidate is dropped when a smaller one within this ratio of
+/// its radius has clearly more lower-half support (under [`TYRE_WEAKER`]
+/// of it): around a tyre on grass the profile ripples, and the largest
+/// ripple was taken for the tyre (the orchard photo's rear tyre 21.9 %
+/// too large after the 2026-12-17 edge fix). At 1.0 (rule off) / 1.15 /
+/// 1.3, both wheels within the targets: real set 5 / 6 / 4 of 6, seed 1
+/// 179 / 183 / 189 of 279, seed 2 (held out) 158 / 160 / 163 of 253; all
+/// targets 86 / 88 / 90 and 67 / 68 / 70. 1.3 loses two real photos.
+pub const TYRE_NEAR: f64 = 1.15;
+
+/// See [`TYRE_NEAR`]: how much weaker the larger candidate must be. Not
+/// swept; the first value tried.
+pub const TYRE_WEAKER: f64 = 0.8;

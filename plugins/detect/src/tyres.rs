@@ -4,7 +4,7 @@
 
 use crate::edges::Edges;
 use crate::hough::{self, Circle};
-use crate::tuning::TYRE_RATIO;
+use crate::tuning::{TYRE_NEAR, TYRE_RATIO, TYRE_WEAKER};
 
 /// Both wheels grown to their tyres ([`tyre_radii`]). A car's two tyres
 /// are one size (perspective changes that by a few per cent), so the pair
@@ -91,6 +91,15 @@ pub(crate) fn tyre_radii(edges: &Edges, c: Circle) -> Vec<usize> {
                 && (1..=3).all(|k| v >= support(rho + k) && v >= support(rho.saturating_sub(k)))
         })
         .collect();
+    // A larger candidate close to a clearly stronger smaller one is the
+    // texture or shadow around a tyre, not the tyre: one contour stands
+    // out, the ripples next to it are weaker ([`TYRE_NEAR`]).
+    let all = radii.clone();
+    radii.retain(|&a| {
+        !all.iter().any(|&b| {
+            b < a && a as f64 <= TYRE_NEAR * b as f64 && support(a) < TYRE_WEAKER * support(b)
+        })
+    });
     if radii.is_empty() {
         radii.push(c.r as usize);
     }
