@@ -215,12 +215,7 @@ fn debug_images_are_written_by_the_host_with_the_outputs_and_never_over_an_input
         .arg("-o")
         .arg(s.file("out.png"))
         .arg(format!("debug={}", dbg.display())));
-    assert_ne!(r.code, 0);
-    assert!(
-        r.stderr.contains("1-edges.png") && r.stderr.contains("over an input"),
-        "{}",
-        r.stderr
-    );
+    r.expect_code(2).expect_refused_over_input("1-edges.png");
     assert_eq!(
         std::fs::read(&input).unwrap(),
         before,

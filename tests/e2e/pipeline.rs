@@ -199,12 +199,7 @@ fn no_output_may_overwrite_the_pipeline_or_a_file_a_parameter_names() {
         .arg(s.file("out.png"))
         .arg("--save-curves")
         .arg(&pipe));
-    r.expect_code(2);
-    assert!(
-        r.stderr.contains("p.toml") && r.stderr.contains("over an input"),
-        "{}",
-        r.stderr
-    );
+    r.expect_code(2).expect_refused_over_input("p.toml");
     assert_eq!(
         std::fs::read_to_string(&pipe).unwrap(),
         text,

@@ -71,6 +71,16 @@ impl Run {
         );
         self
     }
+
+    /// Panic unless stderr refuses to write `name` over an input.
+    pub fn expect_refused_over_input(&self, name: &str) -> &Self {
+        assert!(
+            self.stderr.contains(name) && self.stderr.contains("over an input"),
+            "expected {name} refused as an input\n--- stderr\n{}",
+            self.stderr
+        );
+        self
+    }
 }
 
 /// A `restyle` command whose user data folder is a fresh temp dir (so
