@@ -13,6 +13,7 @@ use std::path::Path;
 use image::{DynamicImage, ImageFormat, ImageReader, Limits};
 use restyle_sdk::{ColorLayout, Image, Pixels};
 
+use crate::density::{self, Density};
 use crate::error::{Error, Result};
 use crate::files::{Pending, prepare_atomic};
 
@@ -39,8 +40,9 @@ pub const MAX_METADATA_BYTES: u64 = 16 << 20;
 
 /// Walk a PNG's chunks and inflate its compressed metadata (`iCCP`, `zTXt`,
 /// compressed `iTXt`) up to [`MAX_METADATA_BYTES`] in all, before the
-/// decoder does so without a bound. Skipped chunks cost a seek.
-fn check_png_metadata(path: &Path) -> Result<()> {
+/// decoder does so without a bound. Skipped chunks cost a seek. Returns
+/// the density its `pHYs` chunk holds, which `image` does not read.
+fn check_png_metadata(path: &Path) -> Result<Option<Density>> {
     use std::io::{Read, Seek, SeekFrom};
     let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let refuse = |message: String| Error::Decode {
@@ -49,22 +51,31 @@ fn check_png_metadata(path: &Path) -> Result<()> {
     };
     let mut sig = [0u8; 8];
     if f.read_exact(&mut sig).is_err() {
-        return Ok(()); // the decoder says what is wrong
+        return Ok(None); // the decoder says what is wrong
     }
     let mut left = MAX_METADATA_BYTES;
+    let mut found = None;
     loop {
         let mut head = [0u8; 8];
         if f.read_exact(&mut head).is_err() {
-            return Ok(());
+            return Ok(found);
         }
         let len = u32::from_be_bytes(head[..4].try_into().expect("4 bytes")) as u64;
         let kind = [head[4], head[5], head[6], head[7]];
         if &kind == b"IEND" {
-            return Ok(());
+            return Ok(found);
+        }
+        if &kind == b"pHYs" && len == 9 {
+            let mut data = [0u8; 13];
+            if f.read_exact(&mut data).is_err() {
+                return Ok(found);
+            }
+            found = density::from_png_phys(&data[..9]);
+            continue;
         }
         if !matches!(&kind, b"iCCP" | b"zTXt" | b"iTXt") {
             if f.seek(SeekFrom::Current(len as i64 + 4)).is_err() {
-                return Ok(());
+                return Ok(found);
             }
             continue;
         }
@@ -77,7 +88,7 @@ fn check_png_metadata(path: &Path) -> Result<()> {
         }
         let mut data = vec![0u8; len as usize];
         if f.read_exact(&mut data).is_err() {
-            return Ok(());
+            return Ok(found);
         }
         let _ = f.seek(SeekFrom::Current(4)); // the CRC
         let Some(nul) = data.iter().position(|&b| b == 0) else {
@@ -133,6 +144,8 @@ pub struct Metadata {
     /// Whether it had EXIF (not carried: its orientation was applied to
     /// the pixels, and the rest would describe them wrongly).
     pub exif: bool,
+    /// The pixel density, carried to outputs whose format holds one.
+    pub density: Option<Density>,
 }
 
 /// Read an image, keeping its bit depth (8 or 16; float becomes 16) and
@@ -158,9 +171,14 @@ pub fn read_image_with_metadata(path: &Path) -> Result<(Image, Metadata)> {
     }
     reader.limits(limits());
     let format = reader.format();
-    if format == Some(ImageFormat::Png) {
-        check_png_metadata(path)?;
-    }
+    let density = match format {
+        Some(ImageFormat::Png) => check_png_metadata(path)?,
+        Some(ImageFormat::Jpeg) => jpeg_head(path).and_then(|h| density::from_jpeg(&h)),
+        Some(ImageFormat::Tiff) => std::fs::File::open(path)
+            .ok()
+            .and_then(|f| density::from_tiff(&mut BufReader::new(f))),
+        _ => None,
+    };
     let mut decoder = reader
         .into_decoder()
         .map_err(|e| decode_err(e.to_string()))?;
@@ -169,9 +187,16 @@ pub fn read_image_with_metadata(path: &Path) -> Result<(Image, Metadata)> {
     let orientation = decoder
         .orientation()
         .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let exif = decoder.exif_metadata().ok().flatten();
+    let icc = decoder.icc_profile().ok().flatten();
     let meta = Metadata {
-        icc: decoder.icc_profile().ok().flatten(),
-        exif: decoder.exif_metadata().ok().flatten().is_some(),
+        icc: icc.or_else(|| {
+            (format == Some(ImageFormat::Tiff))
+                .then(|| tiff_icc(path))
+                .flatten()
+        }),
+        density: density.or_else(|| exif.as_deref().and_then(density::from_exif)),
+        exif: exif.is_some(),
     };
     let mut dynamic = DynamicImage::from_decoder(decoder).map_err(|e| decode_err(e.to_string()))?;
     if format == Some(ImageFormat::Jpeg) && !jpeg_has_end(path) {
@@ -183,6 +208,32 @@ pub fn read_image_with_metadata(path: &Path) -> Result<(Image, Metadata)> {
     }
     dynamic.apply_orientation(orientation);
     Ok((from_dynamic(dynamic), meta))
+}
+
+/// A TIFF's ICC profile read by the `tiff` crate itself: `image` 0.25.10
+/// bounds a tag's value by the picture's own byte size, so a small picture
+/// with a large profile loses it.
+fn tiff_icc(path: &Path) -> Option<Vec<u8>> {
+    let f = std::fs::File::open(path).ok()?;
+    let mut limits = tiff::decoder::Limits::default();
+    limits.ifd_value_size = MAX_METADATA_BYTES as usize;
+    limits.decoding_buffer_size = MAX_METADATA_BYTES as usize;
+    let mut d = tiff::decoder::Decoder::new(BufReader::new(f))
+        .ok()?
+        .with_limits(limits);
+    d.get_tag_u8_vec(tiff::tags::Tag::IccProfile).ok()
+}
+
+/// The first 64 KiB of a file: where a JPEG keeps its JFIF header.
+fn jpeg_head(path: &Path) -> Option<Vec<u8>> {
+    use std::io::Read;
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .ok()?
+        .take(64 << 10)
+        .read_to_end(&mut head)
+        .ok()?;
+    Some(head)
 }
 
 /// Whether a JPEG file holds its end-of-image marker (FF D9) near its end.
@@ -322,8 +373,8 @@ pub fn prepare_image_with(
     }
     if meta.exif {
         notes.push(
-            "EXIF not carried: its orientation was applied to the pixels (camera, date and \
-             resolution fields are dropped)"
+            "EXIF not carried: its orientation was applied to the pixels (camera and date \
+             fields are dropped)"
                 .to_owned(),
         );
     }
@@ -331,46 +382,141 @@ pub fn prepare_image_with(
         path: path.to_owned(),
         message: e.to_string(),
     };
+    let no_icc = |notes: &mut Vec<String>| {
+        notes.push(format!(
+            "ICC profile dropped: {format:?} output cannot hold it"
+        ))
+    };
     let mut cursor = std::io::Cursor::new(Vec::new());
-    match &meta.icc {
-        None => d.write_to(&mut cursor, format).map_err(encode_err)?,
-        Some(icc) => {
-            use image::ImageEncoder;
-            // The same encoders and settings `write_to` picks, with the
-            // profile set.
-            macro_rules! with_icc {
-                ($enc:expr) => {{
-                    let mut enc = $enc;
-                    if enc.set_icc_profile(icc.clone()).is_err() {
-                        notes.push(format!(
-                            "ICC profile dropped: {format:?} output cannot hold it"
-                        ));
+    // The encoders and settings `write_to` picks, with the profile and the
+    // density set where the format holds them.
+    use image::ImageEncoder;
+    macro_rules! with_icc {
+        ($enc:expr) => {{
+            let mut enc = $enc;
+            if let Some(icc) = &meta.icc
+                && enc.set_icc_profile(icc.clone()).is_err()
+            {
+                no_icc(&mut notes);
+            }
+            enc
+        }};
+    }
+    match format {
+        ImageFormat::Png => {
+            let enc = with_icc!(image::codecs::png::PngEncoder::new(&mut cursor));
+            d.write_with_encoder(enc).map_err(encode_err)?
+        }
+        ImageFormat::Jpeg => {
+            let mut enc = with_icc!(image::codecs::jpeg::JpegEncoder::new(&mut cursor));
+            if let Some(dn) = meta.density {
+                let dpi =
+                    |v: f64| (v.round() >= 1.0 && v.round() <= 65535.0).then(|| v.round() as u16);
+                match (dpi(dn.x), dpi(dn.y)) {
+                    (Some(x), Some(y)) => {
+                        enc.set_pixel_density(image::codecs::jpeg::PixelDensity {
+                            density: (x, y),
+                            unit: image::codecs::jpeg::PixelDensityUnit::Inches,
+                        })
                     }
-                    d.write_with_encoder(enc).map_err(encode_err)?
-                }};
-            }
-            match format {
-                ImageFormat::Png => with_icc!(image::codecs::png::PngEncoder::new(&mut cursor)),
-                ImageFormat::Jpeg => with_icc!(image::codecs::jpeg::JpegEncoder::new(&mut cursor)),
-                ImageFormat::WebP => {
-                    with_icc!(image::codecs::webp::WebPEncoder::new_lossless(&mut cursor))
-                }
-                // The TIFF encoder takes a profile, but it did not read back
-                // (image 0.25.10): said, not pretended.
-                _ => {
-                    notes.push(format!(
-                        "ICC profile dropped: {format:?} output cannot hold it"
-                    ));
-                    d.write_to(&mut cursor, format).map_err(encode_err)?
+                    _ => notes.push(format!(
+                        "resolution ({}) dropped: JPEG holds 1 to 65535 dpi",
+                        dn.describe()
+                    )),
                 }
             }
+            d.write_with_encoder(enc).map_err(encode_err)?
+        }
+        ImageFormat::WebP => {
+            let enc = with_icc!(image::codecs::webp::WebPEncoder::new_lossless(&mut cursor));
+            if let Some(dn) = meta.density {
+                notes.push(format!(
+                    "resolution ({}) dropped: WebP has no field for it",
+                    dn.describe()
+                ));
+            }
+            d.write_with_encoder(enc).map_err(encode_err)?
+        }
+        _ => {
+            if img.layout() == ColorLayout::GrayAlpha {
+                notes.push(
+                    "TIFF: gray with alpha written as RGBA (gray-alpha TIFFs are not read back)"
+                        .to_owned(),
+                );
+            }
+            write_tiff(&mut cursor, img, meta).map_err(|e| Error::Encode {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?
         }
     }
-    let bytes = cursor.into_inner();
+    let mut bytes = cursor.into_inner();
+    if let (ImageFormat::Png, Some(dn)) = (format, meta.density) {
+        bytes = density::png_with_density(bytes, dn);
+    }
     let pending = prepare_atomic(path, |w: &mut dyn Write| {
         w.write_all(&bytes).map_err(|e| Error::io(path, e))
     })?;
     Ok((pending, notes))
+}
+
+/// A TIFF through the `tiff` crate itself, which (unlike `image`'s
+/// encoder) takes gray with alpha, the resolution and a profile that reads
+/// back. Alpha is an extra sample marked unassociated, as TIFF 6 says.
+fn write_tiff(
+    w: &mut std::io::Cursor<Vec<u8>>,
+    img: &Image,
+    meta: &Metadata,
+) -> std::result::Result<(), tiff::TiffError> {
+    use tiff::encoder::{Rational, TiffEncoder, colortype as ct};
+    use tiff::tags::{ExtraSamples, ResolutionUnit, Tag};
+    let mut enc = TiffEncoder::new(w)?;
+    let (width, height) = (img.width(), img.height());
+    macro_rules! write {
+        ($ct:ty, $data:expr, $alpha:expr) => {{
+            let mut im = enc.new_image::<$ct>(width, height)?;
+            if $alpha {
+                im.extra_samples(&[ExtraSamples::UnassociatedAlpha])?;
+            }
+            if let Some(icc) = &meta.icc {
+                im.encoder().write_tag(Tag::IccProfile, icc.as_slice())?;
+            }
+            if let Some(d) = meta.density {
+                let r = |v: f64| {
+                    let (n, d) = density::tiff_rational(v);
+                    Rational { n, d }
+                };
+                im.resolution_unit(ResolutionUnit::Inch);
+                im.x_resolution(r(d.x));
+                im.y_resolution(r(d.y));
+            }
+            im.write_data($data)
+        }};
+    }
+    match (img.layout(), img.pixels()) {
+        (ColorLayout::Gray, Pixels::U8(v)) => write!(ct::Gray8, v, false),
+        // Gray with alpha is a valid TIFF, but `image`'s reader refuses it
+        // (tiff 0.11 calls it "multiband"): written as RGBA, said in a note.
+        (ColorLayout::GrayAlpha, Pixels::U8(v)) => {
+            let rgba: Vec<u8> = v
+                .chunks_exact(2)
+                .flat_map(|p| [p[0], p[0], p[0], p[1]])
+                .collect();
+            write!(ct::RGB8, &rgba, true)
+        }
+        (ColorLayout::Rgb, Pixels::U8(v)) => write!(ct::RGB8, v, false),
+        (ColorLayout::Rgba, Pixels::U8(v)) => write!(ct::RGB8, v, true),
+        (ColorLayout::Gray, Pixels::U16(v)) => write!(ct::Gray16, v, false),
+        (ColorLayout::GrayAlpha, Pixels::U16(v)) => {
+            let rgba: Vec<u16> = v
+                .chunks_exact(2)
+                .flat_map(|p| [p[0], p[0], p[0], p[1]])
+                .collect();
+            write!(ct::RGB16, &rgba, true)
+        }
+        (ColorLayout::Rgb, Pixels::U16(v)) => write!(ct::RGB16, v, false),
+        (ColorLayout::Rgba, Pixels::U16(v)) => write!(ct::RGB16, v, true),
+    }
 }
 
 #[cfg(test)]
@@ -414,13 +560,15 @@ mod tests {
     }
 
     #[test]
-    fn the_icc_profile_is_carried_to_png_jpeg_and_webp_outputs() {
+    fn the_icc_profile_and_the_density_are_carried_to_every_output_format() {
         let dir = tempfile::tempdir().unwrap();
         let input = dir.path().join("in.png");
         std::fs::write(&input, png_with_icc(3000)).unwrap();
-        let (img, meta) = read_image_with_metadata(&input).unwrap();
+        let (img, mut meta) = read_image_with_metadata(&input).unwrap();
         assert_eq!(meta.icc.as_deref().map(<[u8]>::len), Some(3000));
-        for name in ["out.png", "out.jpg", "out.webp"] {
+        assert_eq!(meta.density, None, "the test PNG has no pHYs");
+        meta.density = Some(Density { x: 300.0, y: 300.0 });
+        for name in ["out.png", "out.jpg", "out.tif", "out.webp"] {
             let out = dir.path().join(name);
             let (pending, notes) = prepare_image_with(&out, &img, &meta).unwrap();
             pending.commit().unwrap();
@@ -429,13 +577,68 @@ mod tests {
                 back.icc == meta.icc,
                 "{name}: profile not carried ({notes:?})"
             );
+            if name.ends_with("webp") {
+                assert!(
+                    notes
+                        .iter()
+                        .any(|n| n.contains("300 dpi") && n.contains("dropped"))
+                );
+            } else {
+                let d = back.density.unwrap_or_else(|| panic!("{name}: no density"));
+                assert!(
+                    (d.x - 300.0).abs() < 0.05 && (d.y - 300.0).abs() < 0.05,
+                    "{name}: {d:?}"
+                );
+                assert!(notes.is_empty(), "{name}: {notes:?}");
+            }
         }
-        // TIFF: not carried, and the notes say so.
-        let (_, notes) = prepare_image_with(&dir.path().join("out.tif"), &img, &meta).unwrap();
-        assert!(
-            notes.iter().any(|n| n.contains("ICC profile dropped")),
-            "{notes:?}"
-        );
+    }
+
+    #[test]
+    fn tiff_holds_every_layout_and_depth() {
+        let dir = tempfile::tempdir().unwrap();
+        for layout in [
+            ColorLayout::Gray,
+            ColorLayout::GrayAlpha,
+            ColorLayout::Rgb,
+            ColorLayout::Rgba,
+        ] {
+            let n = 5 * 3 * layout.channels();
+            for pixels in [
+                Pixels::U8((0..n).map(|i| (i * 7) as u8).collect()),
+                Pixels::U16((0..n).map(|i| (i * 4099) as u16).collect()),
+            ] {
+                let img = Image::new(5, 3, layout, pixels).unwrap();
+                let out = dir.path().join("o.tif");
+                write_image(&out, &img).unwrap();
+                let back = read_image(&out).unwrap();
+                let expected = if layout == ColorLayout::GrayAlpha {
+                    // Written as RGBA, with a note: the same values.
+                    let spread = |v: &[u16]| -> Vec<u16> {
+                        v.chunks_exact(2)
+                            .flat_map(|p| [p[0], p[0], p[0], p[1]])
+                            .collect()
+                    };
+                    let px = match img.pixels() {
+                        Pixels::U8(v) => Pixels::U8(
+                            spread(&v.iter().map(|&x| x as u16).collect::<Vec<_>>())
+                                .into_iter()
+                                .map(|x| x as u8)
+                                .collect(),
+                        ),
+                        Pixels::U16(v) => Pixels::U16(spread(v)),
+                    };
+                    Image::new(5, 3, ColorLayout::Rgba, px).unwrap()
+                } else {
+                    img.clone()
+                };
+                assert!(
+                    back == expected,
+                    "{layout:?} {}-bit changed",
+                    img.bit_depth()
+                );
+            }
+        }
     }
 
     #[test]
@@ -478,7 +681,20 @@ mod tests {
         };
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("case");
-        restyle_sdk::mutate::fuzz_bytes("images", &[png, jpeg_bytes(32, 24)], |b| {
+        // A TIFF with a profile and a resolution, for the readers of both.
+        let tiff = {
+            let img = Image::new(8, 6, ColorLayout::Rgb, Pixels::U8(vec![77; 144])).unwrap();
+            let meta = Metadata {
+                icc: Some(vec![3; 200]),
+                density: Some(Density { x: 96.0, y: 96.0 }),
+                exif: false,
+            };
+            let mut c = std::io::Cursor::new(Vec::new());
+            write_tiff(&mut c, &img, &meta).unwrap();
+            c.into_inner()
+        };
+        let seeds = [png, jpeg_bytes(32, 24), tiff];
+        restyle_sdk::mutate::fuzz_bytes("images", &seeds, |b| {
             std::fs::write(&path, b).unwrap();
             let _ = read_image(&path);
         });

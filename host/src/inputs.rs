@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use restyle_sdk::descriptor::Requirement;
-use restyle_sdk::{AuxInput, Curve, FilterDescriptor};
+use restyle_sdk::{AuxInput, FilterDescriptor};
 
 use crate::curves_file::read_curves;
 use crate::error::{Error, Result};
@@ -123,7 +123,11 @@ pub fn load(given: &GivenInputs) -> Result<Vec<(String, AuxInput)>> {
                 message,
             };
             restyle_sdk::curves::check_limits(&file.curves, w, h).map_err(&mismatch)?;
-            if let Some(outside) = file.curves.iter().find(|c| wholly_outside(c, w, h)) {
+            if let Some(outside) = file.curves.iter().find(|c| {
+                !c.target_or_source()
+                    .bounding_box()
+                    .meets_image(w as f64, h as f64)
+            }) {
                 return Err(mismatch(format!(
                     "curve \"{}\" lies wholly outside {} ({w}×{h}): these curves do not \
                      belong to that image",
@@ -144,11 +148,6 @@ pub fn load(given: &GivenInputs) -> Result<Vec<(String, AuxInput)>> {
         ));
     }
     Ok(out)
-}
-
-fn wholly_outside(c: &Curve, w: u32, h: u32) -> bool {
-    let bb = c.target_or_source().bounding_box();
-    bb.max.x < 0.0 || bb.max.y < 0.0 || bb.min.x > w as f64 || bb.min.y > h as f64
 }
 
 #[cfg(test)]

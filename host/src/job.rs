@@ -35,12 +35,20 @@ impl JobFiles {
     /// curves, or a file the plan reads: its pipeline file, a template named
     /// in a parameter), or each other.
     pub fn check(&self, plan: &Plan) -> Result<()> {
-        let read = plan.files_read();
-        let mut inputs: Vec<&Path> = vec![&self.input];
-        if let Some(c) = &self.curves {
-            inputs.push(c);
-        }
-        inputs.extend(read.iter().map(PathBuf::as_path));
+        self.check_against(&self.inputs(plan))
+    }
+
+    /// Every file the job reads: the image, the curves, and the files the
+    /// plan names.
+    pub fn inputs(&self, plan: &Plan) -> Vec<PathBuf> {
+        let mut read = vec![self.input.clone()];
+        read.extend(self.curves.iter().cloned());
+        read.extend(plan.files_read());
+        read
+    }
+
+    fn check_against(&self, read: &[PathBuf]) -> Result<()> {
+        let inputs: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
         refuse_overwriting_inputs(&self.output, &inputs)?;
         if let Some(s) = &self.save_curves {
             refuse_overwriting_inputs(s, &inputs)?;
@@ -80,7 +88,8 @@ pub fn run_job_with(
     inputs: &LoadedInputs,
     make_services: &dyn Fn(&str) -> Services,
 ) -> Result<Document> {
-    files.check(plan)?;
+    let read = files.inputs(plan);
+    files.check_against(&read)?;
     let (image, metadata) = read_image_with_metadata(&files.input)?;
     let mut doc = Document::new(image);
     if let Some(c) = &files.curves {
@@ -125,11 +134,9 @@ pub fn run_job_with(
     }
     // Images a filter handed over (detect's debug=DIR), under the same
     // rules: never over an input or another output, all or none.
-    let read = plan.files_read();
-    let mut protected: Vec<&Path> = vec![&files.input, &files.output];
-    protected.extend(files.curves.iter().map(PathBuf::as_path));
+    let mut protected: Vec<&Path> = read.iter().map(PathBuf::as_path).collect();
+    protected.push(&files.output);
     protected.extend(files.save_curves.iter().map(PathBuf::as_path));
-    protected.extend(read.iter().map(PathBuf::as_path));
     for (path, img) in doc.output_images() {
         refuse_overwriting_inputs(&path, &protected)?;
         ensure_parent(&path)?;

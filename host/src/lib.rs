@@ -34,6 +34,7 @@
 
 pub mod cli;
 pub mod curves_file;
+pub mod density;
 pub mod error;
 pub mod files;
 pub mod help;

@@ -105,6 +105,12 @@ impl BoundingBox {
     pub fn size(&self) -> Point {
         self.max - self.min
     }
+
+    /// Whether the box touches a `width`×`height` image (edges count):
+    /// a curve whose box does not lies wholly outside the picture.
+    pub fn meets_image(&self, width: f64, height: f64) -> bool {
+        self.max.x >= 0.0 && self.max.y >= 0.0 && self.min.x <= width && self.min.y <= height
+    }
 }
 
 /// One cubic Bézier segment.
@@ -436,6 +442,28 @@ mod tests {
 
     fn line(a: Point, b: Point) -> BezierChain {
         BezierChain::new(vec![a, a.lerp(b, 1.0 / 3.0), a.lerp(b, 2.0 / 3.0), b]).unwrap()
+    }
+
+    #[test]
+    fn a_box_meets_the_image_when_it_touches_it() {
+        let boxed = |a, b| line(a, b).bounding_box();
+        let p = Point::new;
+        assert!(
+            boxed(p(-5.0, 5.0), p(0.0, 6.0)).meets_image(10.0, 10.0),
+            "on the edge"
+        );
+        assert!(
+            boxed(p(-5.0, -5.0), p(20.0, 20.0)).meets_image(10.0, 10.0),
+            "around it"
+        );
+        assert!(
+            !boxed(p(-5.0, 5.0), p(-0.1, 6.0)).meets_image(10.0, 10.0),
+            "left of it"
+        );
+        assert!(
+            !boxed(p(3.0, 10.5), p(4.0, 12.0)).meets_image(10.0, 10.0),
+            "below it"
+        );
     }
 
     #[test]

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use restyle_host::curves_file::{read_curves, write_curves};
 use restyle_host::files::refuse_overwriting_inputs;
-use restyle_host::imageio::{read_image, write_image};
+use restyle_host::imageio::{prepare_image_with, read_image_with_metadata};
 use restyle_host::pipeline::{Plan, Step, read_pipeline, single_step};
 use restyle_host::registry::{PreviewMap, Registry};
 use restyle_host::templates::TemplateEntry;
@@ -67,6 +67,8 @@ pub enum Show {
 struct Picture {
     path: PathBuf,
     image: Image,
+    /// Its ICC profile and density, carried to *Export image…*.
+    metadata: restyle_host::imageio::Metadata,
     texture: egui::TextureHandle,
     size: Vec2,
 }
@@ -254,7 +256,7 @@ impl RestyleApp {
 
     /// Open an image; the curves are kept only if it has the same size.
     pub fn open_image(&mut self, ctx: &egui::Context, path: &Path) {
-        let image = match read_image(path) {
+        let (image, metadata) = match read_image_with_metadata(path) {
             Ok(i) => i,
             Err(e) => return self.error(e.to_string()),
         };
@@ -268,6 +270,7 @@ impl RestyleApp {
         self.picture = Some(Picture {
             path: path.to_owned(),
             image,
+            metadata,
             texture,
             size,
         });
@@ -383,7 +386,8 @@ impl RestyleApp {
         }
     }
 
-    fn export_image(&mut self, path: &Path) {
+    /// Write the rendered result, with the picture's profile and density.
+    pub fn export_image(&mut self, path: &Path) {
         let Some((g, _, img)) = &self.result else {
             return self.error("nothing rendered yet");
         };
@@ -392,7 +396,17 @@ impl RestyleApp {
         }
         let img = img.clone();
         let inputs: Vec<&Path> = self.picture.iter().map(|p| p.path.as_path()).collect();
-        let r = refuse_overwriting_inputs(path, &inputs).and_then(|_| write_image(path, &img));
+        // The picture's profile and density go with it, as on the command line.
+        let meta = self
+            .picture
+            .as_ref()
+            .map(|p| p.metadata.clone())
+            .unwrap_or_default();
+        let r = refuse_overwriting_inputs(path, &inputs).and_then(|_| {
+            let (pending, notes) = prepare_image_with(path, &img, &meta)?;
+            pending.commit()?;
+            Ok(notes)
+        });
         match r {
             Ok(notes) => {
                 for n in notes {

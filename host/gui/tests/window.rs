@@ -255,3 +255,30 @@ fn quitting_with_unsaved_edits_asks_first() {
     h.get_by_label("Quit without saving");
     h.get_by_label("Unsaved changes");
 }
+
+#[test]
+fn an_exported_image_keeps_the_pictures_density() {
+    use restyle_host::density::{Density, png_with_density};
+    let dir = tempfile::tempdir().unwrap();
+    let picture = dir.path().join("car.png");
+    let bytes = std::fs::read(samples().join("skoda-hatchback-side.png")).unwrap();
+    let dpi = Density { x: 300.0, y: 300.0 };
+    std::fs::write(&picture, png_with_density(bytes, dpi)).unwrap();
+    let mut h = window(true);
+    let ctx = h.ctx.clone();
+    let roof = roof_index(app(&h));
+    {
+        let a = h.state_mut().as_mut().unwrap();
+        a.open_image(&ctx, &picture);
+        a.drag_curve(roof, Point::new(0.0, -10.0));
+        a.render(&ctx);
+    }
+    settle(&mut h);
+    let out = dir.path().join("out.tif");
+    h.state_mut().as_mut().unwrap().export_image(&out);
+    let a = app(&h);
+    assert!(a.errors().is_empty(), "{:?}", a.errors());
+    let (_, meta) = restyle_host::imageio::read_image_with_metadata(&out).unwrap();
+    let d = meta.density.expect("the density is carried");
+    assert!((d.x - 300.0).abs() < 0.05, "{d:?}");
+}

@@ -86,8 +86,7 @@ pub fn render(doc: Document, opts: &Options, host: &Host<'_>) -> Result<Document
         .into());
     }
     for m in &matching.matched {
-        let bb = m.sketch.bounding_box();
-        if bb.max.x < 0.0 || bb.max.y < 0.0 || bb.min.x > ws || bb.min.y > hs {
+        if !m.sketch.bounding_box().meets_image(ws, hs) {
             return Err(format!(
                 "the sketch's curve \"{}\" lies wholly outside the {ws}×{hs} sketch: these \
                  curves do not belong to it",

@@ -141,11 +141,6 @@ fn zero_length(c: &BezierChain) -> bool {
     c.arc_length() < 1e-6
 }
 
-fn intersects_image(c: &BezierChain, w: f64, h: f64) -> bool {
-    let bb = c.bounding_box();
-    bb.max.x >= 0.0 && bb.max.y >= 0.0 && bb.min.x <= w && bb.min.y <= h
-}
-
 /// The (target → source) pairs of every curve, with warnings for curves
 /// left out. Errors name the curve.
 pub fn build_pairs(
@@ -170,7 +165,9 @@ pub fn build_pairs(
                 c.id
             ));
         }
-        if !intersects_image(&c.source, width, height) && !intersects_image(target, width, height) {
+        if !c.source.bounding_box().meets_image(width, height)
+            && !target.bounding_box().meets_image(width, height)
+        {
             warnings.push(format!(
                 "curve \"{}\" lies wholly outside the {width}×{height} image: ignored",
                 c.id
