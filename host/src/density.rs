@@ -49,7 +49,21 @@ pub fn from_png_phys(data: &[u8]) -> Option<Density> {
     }
     let x = u32::from_be_bytes(data[0..4].try_into().ok()?);
     let y = u32::from_be_bytes(data[4..8].try_into().ok()?);
-    Density::per_unit(x as f64, y as f64, METRES_PER_INCH)
+    // Whole pixels per metre are 0.0254 dpi apart: a value that close to
+    // a whole dpi was one (72 dpi is stored as 2835, read as 72.009).
+    let snap = |v: f64| {
+        let whole = v.round();
+        if (v - whole).abs() <= 0.0128 {
+            whole
+        } else {
+            v
+        }
+    };
+    let d = Density::per_unit(x as f64, y as f64, METRES_PER_INCH)?;
+    Some(Density {
+        x: snap(d.x),
+        y: snap(d.y),
+    })
 }
 
 /// The `pHYs` chunk for a density, ready to put after `IHDR`.
@@ -194,9 +208,12 @@ mod tests {
         let chunk = png_phys_chunk(d);
         assert_eq!(&chunk[4..8], b"pHYs");
         let back = from_png_phys(&chunk[8..17]).unwrap();
-        // pHYs counts whole pixels per metre: within a hundredth of a dpi.
-        assert!((back.x - 300.0).abs() < 0.02 && (back.y - 150.0).abs() < 0.02);
-        assert_eq!(back.describe(), "300×150 dpi");
+        // pHYs counts whole pixels per metre; whole dpi come back whole.
+        assert_eq!(back, d);
+        let odd = Density { x: 96.5, y: 96.5 };
+        let back = from_png_phys(&png_phys_chunk(odd)[8..17]).unwrap();
+        assert!((back.x - 96.5).abs() < 0.013, "{back:?}");
+        assert_eq!(d.describe(), "300×150 dpi");
         // Unit 0 is an aspect ratio, not a density.
         let mut aspect = chunk[8..17].to_vec();
         aspect[8] = 0;

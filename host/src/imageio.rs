@@ -7,10 +7,11 @@
 //! read, so the pixels (and any curves drawn on them) are what a viewer
 //! shows; a JPEG cut short is an error, not a picture with a grey bottom.
 
+use std::borrow::Cow;
 use std::io::{BufReader, Write};
 use std::path::Path;
 
-use image::{DynamicImage, ImageFormat, ImageReader, Limits};
+use image::{DynamicImage, ExtendedColorType, ImageFormat, ImageReader, Limits};
 use restyle_sdk::{ColorLayout, Image, Pixels};
 
 use crate::density::{self, Density};
@@ -296,6 +297,72 @@ fn to_dynamic(img: &Image) -> DynamicImage {
     }
 }
 
+/// The samples an encoder takes for `format`, and their type: borrowed
+/// when the picture already is what the format holds, so a large picture
+/// is not copied to be written; converted (with a note saying what was
+/// lost) when it is not.
+fn encoder_samples<'a>(
+    img: &'a Image,
+    format: ImageFormat,
+    notes: &mut Vec<String>,
+) -> (Cow<'a, [u8]>, ExtendedColorType) {
+    use ExtendedColorType as C;
+    let layout = img.layout();
+    let eight = matches!(img.pixels(), Pixels::U8(_));
+    let native = || {
+        let color = match (layout, eight) {
+            (ColorLayout::Gray, true) => C::L8,
+            (ColorLayout::GrayAlpha, true) => C::La8,
+            (ColorLayout::Rgb, true) => C::Rgb8,
+            (ColorLayout::Rgba, true) => C::Rgba8,
+            (ColorLayout::Gray, false) => C::L16,
+            (ColorLayout::GrayAlpha, false) => C::La16,
+            (ColorLayout::Rgb, false) => C::Rgb16,
+            (ColorLayout::Rgba, false) => C::Rgba16,
+        };
+        let bytes: &[u8] = match img.pixels() {
+            Pixels::U8(v) => v,
+            // Native-endian 16-bit samples, as `image`'s encoders take them.
+            Pixels::U16(v) => bytemuck::cast_slice(v),
+        };
+        (Cow::Borrowed(bytes), color)
+    };
+    if !eight && matches!(format, ImageFormat::Jpeg | ImageFormat::WebP) {
+        notes.push(format!(
+            "{} holds 8 bits per sample: reduced from 16",
+            if format == ImageFormat::Jpeg {
+                "JPEG"
+            } else {
+                "WebP"
+            }
+        ));
+    }
+    match format {
+        ImageFormat::Jpeg => {
+            if layout.has_alpha() {
+                notes.push("JPEG has no alpha channel: alpha dropped".to_owned());
+            }
+            if eight && !layout.has_alpha() {
+                native()
+            } else if layout.is_color() {
+                (Cow::Owned(to_dynamic(img).to_rgb8().into_raw()), C::Rgb8)
+            } else {
+                (Cow::Owned(to_dynamic(img).to_luma8().into_raw()), C::L8)
+            }
+        }
+        ImageFormat::WebP => {
+            if eight && layout.is_color() {
+                native()
+            } else if layout.has_alpha() {
+                (Cow::Owned(to_dynamic(img).to_rgba8().into_raw()), C::Rgba8)
+            } else {
+                (Cow::Owned(to_dynamic(img).to_rgb8().into_raw()), C::Rgb8)
+            }
+        }
+        _ => native(),
+    }
+}
+
 /// The format an output path's extension names, or an error listing the
 /// supported ones.
 pub fn output_format(path: &Path) -> Result<ImageFormat> {
@@ -344,33 +411,7 @@ pub fn prepare_image_with(
 ) -> Result<(Pending, Vec<String>)> {
     let format = output_format(path)?;
     let mut notes = Vec::new();
-    let mut d = to_dynamic(img);
-    match format {
-        ImageFormat::Jpeg => {
-            if img.layout().has_alpha() {
-                notes.push("JPEG has no alpha channel: alpha dropped".to_owned());
-            }
-            if img.bit_depth() == 16 {
-                notes.push("JPEG holds 8 bits per sample: reduced from 16".to_owned());
-            }
-            d = if img.layout().is_color() {
-                DynamicImage::ImageRgb8(d.to_rgb8())
-            } else {
-                DynamicImage::ImageLuma8(d.to_luma8())
-            };
-        }
-        ImageFormat::WebP => {
-            if img.bit_depth() == 16 {
-                notes.push("WebP holds 8 bits per sample: reduced from 16".to_owned());
-            }
-            d = if img.layout().has_alpha() {
-                DynamicImage::ImageRgba8(d.to_rgba8())
-            } else {
-                DynamicImage::ImageRgb8(d.to_rgb8())
-            };
-        }
-        _ => {}
-    }
+    let (samples, color) = encoder_samples(img, format, &mut notes);
     if meta.exif {
         notes.push(
             "EXIF not carried: its orientation was applied to the pixels (camera and date \
@@ -405,7 +446,8 @@ pub fn prepare_image_with(
     match format {
         ImageFormat::Png => {
             let enc = with_icc!(image::codecs::png::PngEncoder::new(&mut cursor));
-            d.write_with_encoder(enc).map_err(encode_err)?
+            enc.write_image(&samples, img.width(), img.height(), color)
+                .map_err(encode_err)?
         }
         ImageFormat::Jpeg => {
             let mut enc = with_icc!(image::codecs::jpeg::JpegEncoder::new(&mut cursor));
@@ -425,7 +467,8 @@ pub fn prepare_image_with(
                     )),
                 }
             }
-            d.write_with_encoder(enc).map_err(encode_err)?
+            enc.write_image(&samples, img.width(), img.height(), color)
+                .map_err(encode_err)?
         }
         ImageFormat::WebP => {
             let enc = with_icc!(image::codecs::webp::WebPEncoder::new_lossless(&mut cursor));
@@ -435,7 +478,8 @@ pub fn prepare_image_with(
                     dn.describe()
                 ));
             }
-            d.write_with_encoder(enc).map_err(encode_err)?
+            enc.write_image(&samples, img.width(), img.height(), color)
+                .map_err(encode_err)?
         }
         _ => {
             if img.layout() == ColorLayout::GrayAlpha {
