@@ -332,6 +332,43 @@ fn bundled_sample_overlay() {
     assert!(frac > 0.002 && frac < 0.1, "changed fraction {frac}");
 }
 
+#[test]
+fn the_pictures_resolution_reaches_the_output_in_every_format_that_holds_it() {
+    use restyle_host::density::{Density, png_with_density};
+    let s = Scratch::new();
+    let samples = repo_root().join("docs/samples");
+    let bytes = std::fs::read(samples.join("skoda-hatchback-side.png")).unwrap();
+    let input = s.file("car.png");
+    std::fs::write(
+        &input,
+        png_with_density(bytes, Density { x: 240.0, y: 240.0 }),
+    )
+    .unwrap();
+    for name in ["out.png", "out.jpg", "out.tif", "out.webp"] {
+        let out = s.file(name);
+        let r = run(s
+            .restyle(&[])
+            .args(["apply", "overlay"])
+            .arg(&input)
+            .arg("--curves")
+            .arg(samples.join("skoda-hatchback-side.curves.json"))
+            .arg("-o")
+            .arg(&out));
+        r.expect_code(0);
+        let (_, meta) = restyle_host::imageio::read_image_with_metadata(&out).unwrap();
+        if name == "out.webp" {
+            assert_eq!(meta.density, None);
+            assert!(
+                r.stderr.contains("resolution (240 dpi) dropped"),
+                "{}",
+                r.stderr
+            );
+        } else {
+            assert_eq!(meta.density, Some(Density { x: 240.0, y: 240.0 }), "{name}");
+        }
+    }
+}
+
 /// `restyle` run through `sh` with this umask, with the scratch's
 /// environment.
 fn with_umask(s: &Scratch, umask: &str) -> std::process::Command {
