@@ -28,7 +28,7 @@ use crate::place::{Fit, place, top_edges};
 use crate::quadric::{self, Piece};
 use crate::raster;
 use crate::select::{DistanceMap, EdgePoint, PointIndex};
-use crate::silhouette::silhouette_box;
+use crate::silhouette::{rise_above, silhouette_box};
 pub use crate::tuning::{
     DARK, JOINT_SNAP, LINK_GAP, LINK_TURN, LOG_EPSILON, MIN_CURVE_COVERAGE, TEXTURE_PIECE,
 };
@@ -506,6 +506,26 @@ fn finish(
         });
         return Err(Box::new(out));
     };
+    // A vehicle is longer than tall; a lamp or a sign on two round feet
+    // is not ([`MAX_RISE`]). Only a plain background shows where the
+    // object ends.
+    if let AnchorFound::Wheels(p) = &anchor {
+        let max_rise = crate::tuning::MAX_RISE;
+        let rise = rise_above(&work.rgb, [p.left.cx, p.left.cy], [p.right.cx, p.right.cy]);
+        if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+            eprintln!("rise-trace {} {rise:?}", template.id);
+        }
+        if let Some(rise) = rise
+            && rise > max_rise
+        {
+            out.warnings.push(format!(
+                "the object rises {rise:.1} wheelbases above its wheels (a vehicle at most \
+                 {max_rise:.1}): not a {}",
+                template.kind
+            ));
+            return Err(Box::new(out));
+        }
+    }
     let mut pieces = shared.pieces.clone();
     // Edges inside the wheels are rims and spokes, not body lines.
     if let AnchorFound::Wheels(p) = &anchor {
@@ -1305,6 +1325,26 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_tyre_is_found_inside_an_arch_the_hough_took() {
+        // The Hough took each wheel's arch (70 px: it has no lower half,
+        // a dark tyre on its shadow showed less outline); the tyre at 60
+        // and its rim at 40 are inside it. Growing only outward kept 70.
+        let (l, r) = ([100.0, 50.0], [300.0, 50.0]);
+        let edges = rings(&[(l, &[40.0, 60.0]), (r, &[40.0, 60.0])]);
+        let arch = |c: [f64; 2]| Circle {
+            cx: c[0],
+            cy: c[1],
+            r: 70.0,
+            score: 1.0,
+        };
+        let (a, b) = tyres_of(&edges, arch(l), arch(r));
+        assert!(
+            (a.r - 60.0).abs() < 2.5 && (b.r - 60.0).abs() < 2.5,
+            "{a:?} {b:?}"
+        );
+    }
+
+    #[test]
     fn a_weak_ring_just_outside_a_tyre_is_not_the_tyre() {
         // Each wheel: its tyre at 80 px and, 12 % out, a sparse ring
         // (grass or a shadow rippling the profile). The
@@ -1358,6 +1398,33 @@ pub(crate) mod tests {
         assert!(d.curves.is_empty());
         assert!(d.confidence < Options::default().min_confidence);
         assert!(!d.warnings.is_empty());
+    }
+
+    /// A lamp on a plank with two round feet, on white: a wheel pair a car
+    /// could have, under something five wheelbases tall.
+    #[test]
+    fn a_tall_thing_on_two_round_feet_is_not_a_vehicle() {
+        let (l, r, cy, rw) = (200.0, 500.0, 1300.0, 45.0);
+        let wheel = |x: f64, y: f64| (x - l).hypot(y - cy) <= rw || (x - r).hypot(y - cy) <= rw;
+        let hub = |x: f64, y: f64| (x - l).hypot(y - cy) <= 20.0 || (x - r).hypot(y - cy) <= 20.0;
+        let plank = |x: f64, y: f64| (100.0..600.0).contains(&x) && (1235.0..1275.0).contains(&y);
+        let pole = |x: f64, y: f64| (330.0..370.0).contains(&x) && (250.0..1235.0).contains(&y);
+        let shade = |x: f64, y: f64| {
+            (60.0..250.0).contains(&y) && (x - 350.0).abs() < 120.0 + 0.6 * (y - 60.0)
+        };
+        let lamp = filled(700, 1400, [60, 60, 60], |x, y| {
+            (wheel(x, y) && !hub(x, y)) || plank(x, y) || pole(x, y) || shade(x, y)
+        });
+        let t = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let d = detect(&lamp, &t, &Options::default(), &Host::detached());
+        assert!(d.curves.is_empty(), "{:?}", d.warnings);
+        assert!(
+            d.warnings
+                .iter()
+                .any(|w| w.contains("wheelbases above its wheels")),
+            "{:?}",
+            d.warnings
+        );
     }
 
     /// A capsule lying low in the picture (a rolled mat, a pill): its

@@ -30,10 +30,13 @@ const CELL: f64 = 2.0;
 /// most `keep`, no two with centres closer than half the smaller radius
 /// unless their radii differ by 15 % (a rim inside its tyre).
 pub fn circles(edges: &Edges, r_min: f64, r_max: f64, keep: usize) -> Vec<Circle> {
-    let (gw, gh) = (
-        (edges.width as f64 / CELL).ceil() as usize + 1,
-        (edges.height as f64 / CELL).ceil() as usize + 1,
-    );
+    let grid = |cell: f64| {
+        (
+            (edges.width as f64 / cell).ceil() as usize + 1,
+            (edges.height as f64 / cell).ceil() as usize + 1,
+        )
+    };
+    let (gw, gh) = grid(CELL);
     let pixels: Vec<(f64, f64, f64, f64)> = (0..edges.edge.len())
         .filter(|&i| edges.edge[i])
         .map(|i| {
@@ -58,7 +61,14 @@ pub fn circles(edges: &Edges, r_min: f64, r_max: f64, keep: usize) -> Vec<Circle
         .par_iter()
         .map_init(
             || vec![0u32; gw * gh],
-            |acc, &r| votes_at(&pixels, acc, (gw, gh), r),
+            |acc, &r| {
+                // A vote lands r × (direction error) from the centre: the
+                // cell grows with the radius, so a large wheel's votes
+                // (or an enlarged small picture's, whose directions are
+                // rougher) still meet.
+                let cell = CELL.max(crate::tuning::HOUGH_CELL_ANGLE * r);
+                votes_at(&pixels, acc, grid(cell), cell, r)
+            },
         )
         .collect();
     let mut found: Vec<Circle> = per_radius.into_iter().flatten().collect();
@@ -85,8 +95,10 @@ fn votes_at(
     pixels: &[(f64, f64, f64, f64)],
     acc: &mut [u32],
     (gw, gh): (usize, usize),
+    cell: f64,
     r: f64,
 ) -> Vec<Circle> {
+    let acc = &mut acc[..gw * gh];
     acc.iter_mut().for_each(|v| *v = 0);
     for &(x, y, c, s) in pixels {
         for sign in [-1.0, 1.0] {
@@ -94,7 +106,7 @@ fn votes_at(
             if cx < 0.0 || cy < 0.0 {
                 continue;
             }
-            let (i, j) = ((cx / CELL) as usize, (cy / CELL) as usize);
+            let (i, j) = ((cx / cell) as usize, (cy / cell) as usize);
             if i < gw && j < gh {
                 acc[j * gw + i] += 1;
             }
@@ -119,8 +131,8 @@ fn votes_at(
                 continue;
             }
             found.push(Circle {
-                cx: (i as f64 + 0.5) * CELL,
-                cy: (j as f64 + 0.5) * CELL,
+                cx: (i as f64 + 0.5) * cell,
+                cy: (j as f64 + 0.5) * cell,
                 r,
                 score,
             });
@@ -416,6 +428,38 @@ mod tests {
         assert!((best.cx - cx).hypot(best.cy - cy) < 1.0, "{best:?}");
         assert!((best.r - r).abs() < 1.0, "{best:?}");
         assert!(best.score > 0.8, "{best:?}");
+    }
+
+    /// A large circle whose edge directions are a few degrees off (an
+    /// enlarged small picture's, a rough drawing's): its votes miss a
+    /// 2-px cell by r × the error, a cell that grows with r still holds
+    /// them.
+    #[test]
+    fn a_large_circle_with_rough_directions_is_found() {
+        let (cx, cy, r) = (400.0, 380.0, 300.0);
+        let (w, h) = (800, 760);
+        let mut e = Edges {
+            width: w,
+            height: h,
+            magnitude: vec![0.0; w * h],
+            direction: vec![[1.0, 0.0]; w * h],
+            edge: vec![false; w * h],
+        };
+        for k in 0..4000 {
+            let t = k as f64 / 4000.0 * std::f64::consts::TAU;
+            let (x, y) = (cx + r * t.cos(), cy + r * t.sin());
+            let i = y as usize * w + x as usize;
+            // ±3° of error, deterministic.
+            let err = ((k * 7919) % 61) as f64 / 60.0 * 6.0 - 3.0;
+            let a = t + err.to_radians();
+            e.edge[i] = true;
+            e.magnitude[i] = 1.0;
+            e.direction[i] = [a.cos() as f32, a.sin() as f32];
+        }
+        let found = circles(&e, 200.0, 350.0, 5);
+        let best = found.first().expect("the circle is found");
+        assert!((best.cx - cx).hypot(best.cy - cy) < 0.03 * r, "{best:?}");
+        assert!((best.r - r).abs() < 0.05 * r, "{best:?}");
     }
 
     #[test]

@@ -180,3 +180,60 @@ pub const TYRE_NEAR: f64 = 1.15;
 /// See [`TYRE_NEAR`]: how much weaker the larger candidate must be. Not
 /// swept; the first value tried.
 pub const TYRE_WEAKER: f64 = 0.8;
+
+// The five constants below were chosen on 2026-12-18 over the real set
+// and synthetic seed 1, with seed 2 held out to check them, all after the
+// generator's sports and pickup roofs were given a length (both sets made
+// again). Baseline (2d15b40's detector): both wheels within the targets on
+// 182 of 279 (seed 1) and 163 of 253 (seed 2) pictures, the real set 6 of
+// 6; 38 and 43 of the failures a tyre radius over 10 % off, most of them
+// 17 % too large (the arch, or a ground shadow's lower edge, taken for the
+// tyre). Each step below adds to the one before.
+
+/// The tyre is searched from this share of the radius the Hough found:
+/// the circle found may be the arch (1.08-1.2 tyre radii on the synthetic
+/// cars), and a dark tyre on its own shadow shows less outline than the
+/// arch above it. Growing only outward (0.95) kept the arch. At 0.95 / 0.7
+/// both wheels within the targets: seed 1 182 / 199 of 279, seed 2 163 /
+/// 181 of 253, the real set 6 of 6 at each; failures by radius 38 / 19
+/// and 43 / 25. With all five constants as they are, 0.8 instead of 0.7:
+/// 203 / 205 and 182 / 183. Largest first, the tyre still wins over the
+/// rim inside it.
+pub const TYRE_BELOW: f64 = 0.7;
+
+/// Degrees either side of straight down that are not a tyre's flank:
+/// there the tyre meets the ground and its shadow. See
+/// [`TYRE_FLANK_SHARE`]. Leaving that sector out of the support
+/// altogether (at 0.95 search) won 5 and 6 pictures but grew the orchard
+/// photo's rear tyre onto the grass (radius 6 → 14 % off): the bottom is
+/// kept in the support, and only the flank share asked of it.
+pub const TYRE_FLANK: f64 = 25.0;
+
+/// A tyre candidate's support on its flanks ([`TYRE_FLANK`]) must be at
+/// least this share of its support over the whole lower sector (both per
+/// unit of arc, so a ring seen all round has about 1): a ground shadow's
+/// straight lower edge under a tyre touches only the bottom of a circle.
+/// At 0 / 0.5 (with [`TYRE_BELOW`] 0.7): both wheels 199 / 200 and 181 /
+/// 182, radius failures 19 / 17 and 25 / 24, the real set unchanged. Not
+/// swept further.
+pub const TYRE_FLANK_SHARE: f64 = 0.5;
+
+/// Most a vehicle's silhouette rises above its wheel centres, in
+/// wheelbases, on a plain background. From published dimensions, not a
+/// picture: a car stands about 0.5 wheelbase above them, a double-decker
+/// bus 0.7, a box lorry 1.1, a motorcycle with its rider 1.2; twice the
+/// tallest allows for a roof load or a tight crop. A lamp or a sign on two
+/// round feet rises 3-5. Off / on: negatives rejected 17 / 20 of 21 on
+/// seed 1 and 42 / 44 of 47 on seed 2, every vehicle figure unchanged;
+/// the rises measured are in docs/benchmarks.md.
+pub const MAX_RISE: f64 = 2.0;
+
+/// The circle Hough's accumulator cell, as an angle (radians): a vote
+/// lands r × (its direction's error) from the true centre, so beyond
+/// `2 px / HOUGH_CELL_ANGLE` of radius the cell grows with r (a line
+/// drawing 256 px wide, enlarged six times, lost its 220-px wheels to a
+/// fixed 2-px cell). At 0 / 0.01 / 0.02 / 0.03: both wheels 200 / 200 /
+/// 205 / 203 of 279 and 182 / 182 / 183 / 180 of 253, all targets 91 /
+/// 91 / 95 / 94 and 69 / 69 / 70 / 68; the real set the same but for 0.03
+/// (one belt line more within 1.5 %).
+pub const HOUGH_CELL_ANGLE: f64 = 0.02;

@@ -247,8 +247,12 @@ fn car_body(kind: &'static str, rng: &mut Rng) -> Body {
     let roof_end = match kind {
         "estate" | "suv" => 1.0 + ro - u(rng, 0.06, 0.12),
         "van" => 1.0 + ro - u(rng, 0.02, 0.06),
-        "pickup" => u(rng, 0.5, 0.62),
-        "sports" => u(rng, 0.68, 0.8),
+        // From the roof's front, not absolute: the roof front (windshield
+        // base plus rake) reaches 0.54 on a pickup and 0.7 on a sports
+        // car, and an absolute end drew roofs of length zero or less (a
+        // median 4 % of the car's length, against 18-33 % on the real set).
+        "pickup" => roof_front[0] + u(rng, 0.18, 0.32),
+        "sports" => roof_front[0] + u(rng, 0.15, 0.28),
         "sedan" => u(rng, 0.72, 0.85),
         _ => u(rng, 0.8, 0.95),
     };

@@ -529,6 +529,36 @@ mod tests {
         );
     }
 
+    /// Every car's roof runs from its front to its rear with a real
+    /// length: the real set's roofs are 18-33 % of the car's length, and an
+    /// absolute roof end once drew sports and pickup roofs of length zero
+    /// or less.
+    #[test]
+    fn every_roof_has_a_length() {
+        let mut checked = 0;
+        for k in 0..300 {
+            let m = scene_at_most(1, k, 40);
+            let kp = &m.truth["keypoints"];
+            let (Some(f), Some(r), Some(ft), Some(rt)) = (
+                xy(&kp["roof_front"]["xy"]),
+                xy(&kp["roof_rear"]["xy"]),
+                xy(&kp["front_tip"]["xy"]),
+                xy(&kp["rear_tip"]["xy"]),
+            ) else {
+                continue;
+            };
+            checked += 1;
+            // Along the car, front to rear, as a share of its length.
+            let along = (r[0] - f[0]) / (rt[0] - ft[0]);
+            assert!(along > 0.08, "{}: roof {along:.3} of the length", m.name);
+        }
+        assert!(checked > 150, "{checked}");
+    }
+
+    fn xy(v: &Value) -> Option<[f64; 2]> {
+        Some([v[0].as_f64()?, v[1].as_f64()?])
+    }
+
     #[test]
     fn a_scene_depends_on_its_seed_and_index_alone() {
         let (a, b) = (scene_at_most(5, 3, 300), scene_at_most(5, 3, 300));
