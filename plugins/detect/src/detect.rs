@@ -1283,13 +1283,7 @@ pub(crate) mod tests {
     /// each centre, with radial gradients.
     fn rings(centres: &[([f64; 2], &[f64])]) -> Edges {
         let (w, h) = (400usize, 160usize);
-        let mut e = Edges {
-            width: w,
-            height: h,
-            magnitude: vec![0.0; w * h],
-            direction: vec![[1.0, 0.0]; w * h],
-            edge: vec![false; w * h],
-        };
+        let mut e = Edges::blank(w, h);
         for (c, radii) in centres {
             for &r in *radii {
                 for k in 0..720 {

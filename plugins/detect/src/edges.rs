@@ -54,6 +54,20 @@ pub struct Edges {
     pub edge: Vec<bool>,
 }
 
+#[cfg(test)]
+impl Edges {
+    /// A `w` × `h` field with no edges, for tests to draw into.
+    pub(crate) fn blank(w: usize, h: usize) -> Self {
+        Self {
+            width: w,
+            height: h,
+            magnitude: vec![0.0; w * h],
+            direction: vec![[1.0, 0.0]; w * h],
+            edge: vec![false; w * h],
+        }
+    }
+}
+
 impl Edges {
     /// Whether (x, y) is an edge pixel (false outside).
     pub fn is_edge(&self, x: i64, y: i64) -> bool {

@@ -438,13 +438,7 @@ mod tests {
     fn a_large_circle_with_rough_directions_is_found() {
         let (cx, cy, r) = (400.0, 380.0, 300.0);
         let (w, h) = (800, 760);
-        let mut e = Edges {
-            width: w,
-            height: h,
-            magnitude: vec![0.0; w * h],
-            direction: vec![[1.0, 0.0]; w * h],
-            edge: vec![false; w * h],
-        };
+        let mut e = Edges::blank(w, h);
         for k in 0..4000 {
             let t = k as f64 / 4000.0 * std::f64::consts::TAU;
             let (x, y) = (cx + r * t.cos(), cy + r * t.sin());

@@ -9,26 +9,11 @@ use crate::raster;
 /// of the image border), ignoring rows and columns with only specks.
 pub(crate) fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
-    let mut border: Vec<[f32; 3]> = Vec::new();
-    for x in 0..w {
-        border.push(rgb.get_pixel(x as u32, 0).0);
-        border.push(rgb.get_pixel(x as u32, h as u32 - 1).0);
-    }
-    for y in 0..h {
-        border.push(rgb.get_pixel(0, y as u32).0);
-        border.push(rgb.get_pixel(w as u32 - 1, y as u32).0);
-    }
-    let mut bg = [0.0f32; 3];
-    for (c, v) in bg.iter_mut().enumerate() {
-        let mut ch: Vec<f32> = border.iter().map(|p| p[c]).collect();
-        ch.sort_by(f32::total_cmp);
-        *v = ch[ch.len() / 2];
-    }
+    let (bg, _) = border_colour(rgb);
     let mut rows = vec![0usize; h];
     let mut cols = vec![0usize; w];
     for (x, y, p) in rgb.enumerate_pixels() {
-        let d: f32 = (0..3).map(|c| (p.0[c] - bg[c]).abs()).sum();
-        if d > 0.15 {
+        if differs(&p.0, &bg) > DIFFERS {
             rows[y as usize] += 1;
             cols[x as usize] += 1;
         }
@@ -49,6 +34,14 @@ pub(crate) fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
 /// silhouette threshold of that colour (a cut-out's backdrop, a studio
 /// wall; not a street).
 fn plain_background(rgb: &raster::Rgbf) -> Option<[f32; 3]> {
+    let (bg, border) = border_colour(rgb);
+    let near = border.iter().filter(|p| differs(p, &bg) <= DIFFERS).count();
+    (near as f64 >= PLAIN_BORDER * border.len() as f64).then_some(bg)
+}
+
+/// The median colour of the picture's border, channel by channel, and
+/// the border's pixels.
+fn border_colour(rgb: &raster::Rgbf) -> ([f32; 3], Vec<[f32; 3]>) {
     let (w, h) = (rgb.width(), rgb.height());
     let mut border: Vec<[f32; 3]> = Vec::new();
     for x in 0..w {
@@ -65,8 +58,7 @@ fn plain_background(rgb: &raster::Rgbf) -> Option<[f32; 3]> {
         ch.sort_by(f32::total_cmp);
         *v = ch[ch.len() / 2];
     }
-    let near = border.iter().filter(|p| differs(p, &bg) <= DIFFERS).count();
-    (near as f64 >= PLAIN_BORDER * border.len() as f64).then_some(bg)
+    (bg, border)
 }
 
 /// Summed absolute channel difference above which a pixel is the
