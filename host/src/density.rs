@@ -191,7 +191,9 @@ pub fn from_exif(exif: &[u8]) -> Option<Density> {
 /// A density as a TIFF rational: whole pixels per inch when it is whole,
 /// else hundredths.
 pub fn tiff_rational(v: f64) -> (u32, u32) {
-    if (v - v.round()).abs() < 1e-6 {
+    // Hundredths would overflow past 42.9 M dpi (a damaged pHYs reads as
+    // 109 M): whole units keep the value instead of clamping it.
+    if (v - v.round()).abs() < 1e-6 || v * 100.0 > u32::MAX as f64 {
         (v.round().clamp(1.0, u32::MAX as f64) as u32, 1)
     } else {
         ((v * 100.0).round().clamp(1.0, u32::MAX as f64) as u32, 100)
@@ -218,6 +220,16 @@ mod tests {
         let mut aspect = chunk[8..17].to_vec();
         aspect[8] = 0;
         assert_eq!(from_png_phys(&aspect), None);
+    }
+
+    #[test]
+    fn a_tiff_rational_keeps_the_value() {
+        assert_eq!(tiff_rational(300.0), (300, 1));
+        assert_eq!(tiff_rational(96.5), (9650, 100));
+        // The largest a pHYs can say (u32::MAX px/m) fits as whole dpi.
+        let huge = u32::MAX as f64 * 0.0254;
+        let (n, d) = tiff_rational(huge);
+        assert!(((n as f64 / d as f64) - huge).abs() < 1.0, "{n}/{d}");
     }
 
     #[test]
