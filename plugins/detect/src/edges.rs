@@ -14,6 +14,7 @@
 use rayon::prelude::*;
 
 use crate::raster::Rgbf;
+use crate::tuning::NOISE_EDGE;
 
 /// Detector settings (working-scale pixels, gradient per channel in 0..1).
 #[derive(Clone, Debug)]
@@ -27,6 +28,9 @@ pub struct EdgeParams {
     pub high: f32,
     /// Hysteresis: extension threshold.
     pub low: f32,
+    /// Edges stand this many times above each scale's median gradient,
+    /// the picture's noise (0: thresholds as given).
+    pub noise_edge: f32,
 }
 
 impl Default for EdgeParams {
@@ -36,6 +40,7 @@ impl Default for EdgeParams {
             sigmas: [1.5, 3.0],
             high: 0.1,
             low: 0.04,
+            noise_edge: NOISE_EDGE,
         }
     }
 }
@@ -149,8 +154,17 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
     };
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     // The two scales are independent: one per core.
-    let ((m1, a1), (m2, a2)) =
+    let ((mut m1, a1), (mut m2, a2)) =
         rayon::join(|| gradient(rgb, p.sigmas[0]), || gradient(rgb, p.sigmas[1]));
+    // Each scale's thresholds stand above its own noise: dividing its
+    // magnitudes raises both thresholds alike.
+    let floors = [noise_floor(&mut m1, p), noise_floor(&mut m2, p)];
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        eprintln!(
+            "edge noise: fine {:.4} coarse {:.4} (threshold {})",
+            floors[0], floors[1], p.high
+        );
+    }
     // Coarse scale only where it clearly beats the fine one, so sharp
     // edges keep their fine-scale position. Compared by each scale's
     // strongest response nearby (±3 px, the coarse blur), not pixel by
@@ -237,6 +251,27 @@ pub fn detect(rgb: &Rgbf, p: &EdgeParams) -> Edges {
         direction: ang,
         edge,
     }
+}
+
+/// The noise in a gradient field: its median over the picture (most of
+/// a picture is no edge, and there noise is all the gradient there is),
+/// sampled on every 7th pixel. Where [`EdgeParams::noise_edge`] times it
+/// is above the seed threshold, the field is divided by the ratio, so that noise
+/// no longer seeds or extends edges (a dark photo whose log brightness
+/// lifted sensor noise to a carpet of edges, and the tyre's circle lost to
+/// rings of noise). Returns the median.
+fn noise_floor(mag: &mut [f32], p: &EdgeParams) -> f32 {
+    let mut sample: Vec<f32> = mag.iter().step_by(7).copied().collect();
+    if sample.is_empty() {
+        return 0.0;
+    }
+    let mid = sample.len() / 2;
+    let median = *sample.select_nth_unstable_by(mid, f32::total_cmp).1;
+    let ratio = p.noise_edge * median / p.high;
+    if ratio > 1.0 {
+        mag.par_iter_mut().for_each(|m| *m /= ratio);
+    }
+    median
 }
 
 /// The largest value within `r` pixels (a square window), separably.
@@ -339,6 +374,67 @@ mod tests {
             assert_eq!(cols.len(), 1, "row {y}: {cols:?}");
             assert!((29..=30).contains(&cols[0]));
         }
+    }
+
+    #[test]
+    fn noise_does_not_carpet_the_picture_with_edges() {
+        // A disc on grey under strong pixel noise (a dark photo's sensor
+        // noise after log brightness). Without the noise floor the noise
+        // seeds edges over much of the picture, and the stronger the noise
+        // the more; with it, their density stays put and the disc's
+        // contour stays whole.
+        let (w, h, r) = (200usize, 160usize, 40.0f32);
+        let picture = |amplitude: f32| {
+            let mut state = 12345u64;
+            Rgbf::from_fn(w as u32, h as u32, |x, y| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let n = ((state >> 33) as f32 / (1u64 << 31) as f32 - 0.5) * amplitude;
+                let d = (x as f32 + 0.5 - 100.0).hypot(y as f32 + 0.5 - 80.0);
+                image::Rgb([if d < r { 0.8 } else { 0.3 } + n; 3])
+            })
+        };
+        let far = |e: &Edges| {
+            (0..w * h)
+                .filter(|&i| {
+                    let (x, y) = ((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+                    e.edge[i] && ((x - 100.0).hypot(y - 80.0) - r).abs() > 6.0
+                })
+                .count()
+        };
+        let off = EdgeParams {
+            noise_edge: 0.0,
+            ..EdgeParams::default()
+        };
+        let mut counts = Vec::new();
+        for amplitude in [0.8f32, 1.6, 3.2] {
+            let img = picture(amplitude);
+            let with = detect(&img, &EdgeParams::default());
+            counts.push((far(&with), far(&detect(&img, &off))));
+            let seen = (0..72)
+                .filter(|k| {
+                    let a = (*k as f32 * 5.0).to_radians();
+                    (-3..=3).any(|dr| {
+                        let rr = r + dr as f32;
+                        with.is_edge((100.0 + rr * a.cos()) as i64, (80.0 + rr * a.sin()) as i64)
+                    })
+                })
+                .count();
+            // At 3.2 the noise (σ 0.9) outweighs the disc's step (0.5).
+            assert!(
+                amplitude > 2.0 || seen >= 68,
+                "amplitude {amplitude}: contour at {seen} of 72 angles"
+            );
+        }
+        // The floor holds the noise edges where the weakest noise put them
+        // (the default's factor caps their density rather than clearing
+        // it: see the constant); without it they grow with the noise.
+        let [(a0, b0), (a1, b1), (a2, b2)] = counts[..] else {
+            unreachable!()
+        };
+        assert!(a1.max(a2) * 10 <= a0 * 11, "with the floor: {counts:?}");
+        assert!(b0 < b1 && b1 < b2 && a2 * 4 < b2 * 3, "{counts:?}");
     }
 
     #[test]

@@ -237,3 +237,25 @@ pub const MAX_RISE: f64 = 2.0;
 /// 91 / 95 / 94 and 69 / 69 / 70 / 68; the real set the same but for 0.03
 /// (one belt line more within 1.5 %).
 pub const HOUGH_CELL_ANGLE: f64 = 0.02;
+
+/// Edges must stand this many times above the picture's gradient noise,
+/// its median gradient per scale ([`crate::edges`]); a seed threshold
+/// below that is raised to it, the extension threshold with it. A low-light
+/// photo (−1.7 to −2.9 EV with sensor noise) goes to log-brightness edges,
+/// which lift the noise to a carpet of edges: rings of noise outgrew the
+/// tyre (radius errors of 30-130 %). A clean picture's median gradient is
+/// near 0 (0.0000-0.0124 on the real set's drawings and studio photos,
+/// threshold 0.1), so the rule leaves it alone; the real orchard photo's
+/// grass, in log brightness, is 0.30 / 0.37. Chosen on 2026-12-18 over the
+/// real set and seed 1, seed 2 held out. At 0 (off) / 2 / 3, both wheels
+/// within the targets: seed 1 205 / 212 / 212 of 279, seed 2 183 / 190 /
+/// 193 of 253, the real set 6 / 6 / 5 of 6 (3 grows the orchard photo's
+/// tyres 24 % too large; its rocker line is 3.5 % off at 2, 0.6 % at 0).
+/// No picture within the targets at 0 falls out of them at 2 or 3. At 4,
+/// tried on seed 2's low-light pictures and the real set only: low light
+/// 13 / 20 / 22 / 21 of 35 at 0 / 2 / 3 / 4, and the orchard photo lost.
+/// On pure pixel noise 2 caps the density of noise edges (about 18 % of
+/// the pixels, whatever the noise's strength) rather than clearing it; 3
+/// leaves 1.7 %, 4 almost none (the edges unit test's picture). A floor
+/// that tells grass from sensor noise would allow 3 or 4.
+pub const NOISE_EDGE: f32 = 2.0;
