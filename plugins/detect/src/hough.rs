@@ -380,12 +380,11 @@ pub fn wheel_pair(
                 || rel < 0.6 * radius_range[0]
                 || rel > radius_range[1]
                 || l.cy.min(r.cy) < 0.35 * height
-                // A side view fills the picture: the wheelbase is about
-                // half its width (0.47–0.64 on the evaluation cars), the
-                // tyres 5–8 % of it (rims down to 3.3 %); smaller pairs are
-                // details (lamps, holes, handles).
-                || dx < 0.3 * width
-                || mean_r < 0.03 * width
+                // A side view is framed around the product: smaller
+                // pairs are details (lamps, holes, handles); see
+                // [`crate::tuning::MIN_WHEELBASE`].
+                || dx < crate::tuning::MIN_WHEELBASE * width
+                || mean_r < crate::tuning::MIN_WHEEL_RADIUS * width
                 // A wheel shows most of its outline; where the share
                 // needed comes from: [`crate::tuning::CIRCLE_SUPPORT`].
                 || l.score.min(r.score) < crate::tuning::WHEEL_SUPPORT

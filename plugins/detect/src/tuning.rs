@@ -228,6 +228,10 @@ pub const TYRE_FLANK_SHARE: f64 = 0.5;
 /// the rises measured are in docs/benchmarks.md.
 pub const MAX_RISE: f64 = 2.0;
 
+/// Longest a vehicle is, in wheelbases (outer axles), on a plain
+/// background ([`crate::silhouette::standing`]).
+pub const MAX_LENGTH: f64 = f64::INFINITY;
+
 /// The circle Hough's accumulator cell, as an angle (radians): a vote
 /// lands r × (its direction's error) from the true centre, so beyond
 /// `2 px / HOUGH_CELL_ANGLE` of radius the cell grows with r (a line
@@ -259,3 +263,27 @@ pub const HOUGH_CELL_ANGLE: f64 = 0.02;
 /// leaves 1.7 %, 4 almost none (the edges unit test's picture). A floor
 /// that tells grass from sensor noise would allow 3 or 4.
 pub const NOISE_EDGE: f32 = 2.0;
+
+/// The shortest wheelbase a wheel pair may have, as a share of the
+/// picture's width: a side view is framed around the product, and smaller
+/// pairs are its details (lamps, holes, handles) or a castor pair under a
+/// cabinet. From the first photos used (the real set's wheelbases are
+/// 0.47-0.64 of the width), not swept then; measured on 2026-12-18 (with
+/// [`NOISE_EDGE`] 2): the synthetic generator frames 12 of seed 1's 279
+/// vehicles and 9 of seed 2's 253 tighter than 0.3 (down to 0.24), and
+/// most of them were found by nothing. At 0.3 / 0.25 / 0.2, both wheels
+/// within the targets: seed 1 212 / 216 / 216, seed 2 190 / 192 / 193,
+/// the real set 6 / 6 / 6; but negatives rejected 20 / 19 / 19 of 21 and
+/// 44 / 42 / 41 of 47: boxes on two castors, a cut-out and line drawings,
+/// are taken at once. Kept at 0.3 until something tells those apart; the
+/// object's length over its wheelbase on a plain background did not (a
+/// trial on 2026-12-18: lorries measured up to 2.84, a castor box 3.37,
+/// and an outline drawing shows no silhouette at all).
+pub const MIN_WHEELBASE: f64 = 0.3;
+
+/// The smallest mean wheel radius of a pair, as a share of the picture's
+/// width (the real set's tyres are 5-8 % of it, rims down to 3.3 %).
+/// Measured on 2026-12-18: at 0.02 (with the wheelbase at 0.2, 0.25 or
+/// 0.3) the real orchard photo's wheels are taken at a smaller pair, the
+/// tyre radius 20 % off; the synthetic sets were not run.
+pub const MIN_WHEEL_RADIUS: f64 = 0.03;
