@@ -1299,23 +1299,59 @@ pub(crate) mod tests {
         e
     }
 
+    /// The lower half of a ring of radius `r` at `c`, one edge pixel every
+    /// `step` 720ths of a half-turn: an outline seen only in part.
+    fn sparse_ring(edges: &mut Edges, c: [f64; 2], r: f64, step: usize) {
+        for k in (0..720).step_by(step) {
+            let a = k as f64 * std::f64::consts::PI / 720.0;
+            let (x, y) = (c[0] + r * a.cos(), c[1] + r * a.sin());
+            let i = y as usize * edges.width + x as usize;
+            edges.edge[i] = true;
+            edges.direction[i] = [a.cos() as f32, a.sin() as f32];
+        }
+    }
+
+    /// A wheel circle of radius `r` at `c`, as the Hough would give it.
+    fn ring_circle(c: [f64; 2], r: f64) -> Circle {
+        Circle {
+            cx: c[0],
+            cy: c[1],
+            r,
+            score: 1.0,
+        }
+    }
+
     #[test]
     fn tyres_are_grown_as_a_pair_of_one_size() {
         // Left: its tyre at 30 px and a ring at 40 (a mud flap, say);
         // right: its tyre at 31 alone. The left wheel alone would take 40.
         let (l, r) = ([100.0, 60.0], [300.0, 60.0]);
         let edges = rings(&[(l, &[30.0, 40.0]), (r, &[31.0])]);
-        let circle = |c: [f64; 2]| Circle {
-            cx: c[0],
-            cy: c[1],
-            r: 20.0,
-            score: 1.0,
-        };
+        let circle = |c: [f64; 2]| ring_circle(c, 20.0);
         let alone = tyre_radii(&edges, circle(l))[0] as f64;
         assert!((alone - 40.0).abs() <= 2.5, "{alone}");
         let (a, b) = tyres_of(&edges, circle(l), circle(r));
         assert!((a.r - 30.0).abs() < 1.5, "{a:?}");
         assert!((b.r - 31.0).abs() < 1.5, "{b:?}");
+    }
+
+    #[test]
+    fn one_tyre_seen_sets_the_size_of_the_other() {
+        // Both wheels: a rim at 40 px, seen all round, and a tyre at 60.
+        // The left tyre is seen all round too; the right one only in part
+        // (a small picture enlarged: its lower edge on the shadow is faint),
+        // under the bar a tyre on its own must clear. The rims made a pair
+        // of one size, and both wheels came out at 40.
+        let (l, r) = ([100.0, 50.0], [300.0, 50.0]);
+        let mut edges = rings(&[(l, &[40.0, 60.0]), (r, &[40.0])]);
+        sparse_ring(&mut edges, r, 60.0, 14);
+        let rim = |c: [f64; 2]| ring_circle(c, 40.0);
+        assert!(tyre_radii(&edges, rim(r)).iter().all(|&x| x < 50));
+        let (a, b) = tyres_of(&edges, rim(l), rim(r));
+        assert!(
+            (a.r - 60.0).abs() < 2.5 && (b.r - 60.0).abs() < 2.5,
+            "{a:?} {b:?}"
+        );
     }
 
     #[test]
@@ -1325,12 +1361,7 @@ pub(crate) mod tests {
         // and its rim at 40 are inside it. Growing only outward kept 70.
         let (l, r) = ([100.0, 50.0], [300.0, 50.0]);
         let edges = rings(&[(l, &[40.0, 60.0]), (r, &[40.0, 60.0])]);
-        let arch = |c: [f64; 2]| Circle {
-            cx: c[0],
-            cy: c[1],
-            r: 70.0,
-            score: 1.0,
-        };
+        let arch = |c: [f64; 2]| ring_circle(c, 70.0);
         let (a, b) = tyres_of(&edges, arch(l), arch(r));
         assert!(
             (a.r - 60.0).abs() < 2.5 && (b.r - 60.0).abs() < 2.5,
@@ -1346,20 +1377,9 @@ pub(crate) mod tests {
         let (l, r) = ([100.0, 50.0], [300.0, 50.0]);
         let mut edges = rings(&[(l, &[80.0]), (r, &[80.0])]);
         for c in [l, r] {
-            for k in (0..720).step_by(6) {
-                let a = k as f64 * std::f64::consts::PI / 720.0;
-                let (x, y) = (c[0] + 90.0 * a.cos(), c[1] + 90.0 * a.sin());
-                let i = y as usize * edges.width + x as usize;
-                edges.edge[i] = true;
-                edges.direction[i] = [a.cos() as f32, a.sin() as f32];
-            }
+            sparse_ring(&mut edges, c, 90.0, 6);
         }
-        let circle = |c: [f64; 2]| Circle {
-            cx: c[0],
-            cy: c[1],
-            r: 45.0,
-            score: 1.0,
-        };
+        let circle = |c: [f64; 2]| ring_circle(c, 45.0);
         let found = tyre_radii(&edges, circle(l));
         assert!(found.iter().all(|&x| x < 86), "{found:?}");
         let (a, b) = tyres_of(&edges, circle(l), circle(r));

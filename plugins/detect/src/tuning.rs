@@ -287,3 +287,19 @@ pub const MIN_WHEELBASE: f64 = 0.3;
 /// 0.3) the real orchard photo's wheels are taken at a smaller pair, the
 /// tyre radius 20 % off; the synthetic sets were not run.
 pub const MIN_WHEEL_RADIUS: f64 = 0.03;
+
+/// The least lower-half support of a tyre candidate, per unit of arc (a
+/// ring seen all round has about 1; [`crate::tyres`]). Candidates must
+/// also reach 0.3 of the wheel's best ring; a wheel's outline at the size
+/// of its partner's candidate needs only this floor
+/// ([`crate::tyres::tyres_of`]): on small pictures enlarged (80-400 px
+/// wide), the Hough took both rims and one tyre's faint lower edge fell
+/// under the relative bar, so the rims made the pair (radius failures
+/// 9 of 10 and 14 of 19 on such pictures, with [`NOISE_EDGE`] 2). The
+/// floor is the first value used, not swept; for the partner, tried on
+/// 2026-12-18 at 0.1 / 0.25 (off before): both wheels within the targets
+/// seed 1 212 → 214 / 215 of 279, seed 2 (held out) 190 → 193 / 192 of
+/// 253, the real set 6 of 6 at each; at 0.1 four pictures within the
+/// targets fell out of them (a weak ring round a tyre in foliage taken as
+/// a partner), at 0.25 one.
+pub const TYRE_FLOOR: f64 = 0.25;
