@@ -35,7 +35,8 @@ pub enum Anchor {
         /// Whether the body runs on past both wheels (a car's overhangs):
         /// then a wheel pair needs edges beyond each wheel, which keeps
         /// round corners and feet from passing for wheels. A motorcycle's
-        /// wheels are its ends: `false`.
+        /// wheels are its ends: `false`, and then a pair with body edges
+        /// beyond both wheels is not its (a car's).
         #[serde(default = "default_true")]
         overhangs: bool,
         /// Largest height difference of the two wheel centres, as a

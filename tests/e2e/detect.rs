@@ -47,7 +47,8 @@ fn detect_finds_the_wheels_and_lines_of_the_bundled_car_then_overlay_draws_them(
         assert!((rr - r).abs() < 0.1 * r, "radius {rr} vs {r}");
     }
     assert_eq!(file["meta"]["front_is"], "left");
-    // Every car template was tried; the hatchback is the car side view's.
+    // Every car and motorcycle template was tried; the hatchback is the
+    // car side view's.
     assert_eq!(file["meta"]["template"], "org.restyle.car-side");
     let ranking: Vec<&str> = file["meta"]["template_ranking"]
         .as_array()
@@ -55,7 +56,14 @@ fn detect_finds_the_wheels_and_lines_of_the_bundled_car_then_overlay_draws_them(
         .iter()
         .map(|t| t["id"].as_str().unwrap())
         .collect();
-    assert_eq!(ranking, ["org.restyle.car-side", "org.restyle.car-pickup"]);
+    assert_eq!(
+        ranking,
+        [
+            "org.restyle.car-side",
+            "org.restyle.car-pickup",
+            "org.restyle.motorcycle-side"
+        ]
+    );
     assert!(file["meta"]["confidence"].as_f64().unwrap() >= 0.35);
     let labels: Vec<&str> = file["curves"]
         .as_array()

@@ -344,11 +344,25 @@ fn detect_pass(
         .zip(anchors.into_par_iter())
         .map(|(t, a)| finish(&shared, t, a, &quiet, host, &Debug::new(None)))
         .collect();
-    let side = facing(&prepared);
+    // Templates of one kind vote on the facing together; another kind's
+    // placements (a motorcycle's on a car) are no evidence of it.
+    let sides: Vec<Option<&'static str>> = templates
+        .iter()
+        .map(|t| {
+            let kin: Vec<&Prepared> = templates
+                .iter()
+                .zip(&prepared)
+                .filter(|(o, _)| o.kind == t.kind)
+                .filter_map(|(_, p)| p.as_ref().ok())
+                .collect();
+            facing(&kin)
+        })
+        .collect();
     let found: Vec<Detection> = templates
         .par_iter()
         .zip(prepared.into_par_iter())
-        .map(|(t, p)| result_of(&shared, t, p, side, &quiet, host, &Debug::new(None)))
+        .zip(sides.par_iter())
+        .map(|((t, p), &side)| result_of(&shared, t, p, side, &quiet, host, &Debug::new(None)))
         .collect();
     let mut ranking: Vec<(usize, f64)> = found
         .iter()
@@ -364,7 +378,7 @@ fn detect_pass(
     let mut out = if opts.debug.is_some() {
         let t = &templates[win];
         let again = finish(&shared, t, anchor_of(&shared, t), opts, host, &dbg);
-        result_of(&shared, t, again, side, opts, host, &dbg)
+        result_of(&shared, t, again, sides[win], opts, host, &dbg)
     } else {
         found.into_iter().nth(win).expect("one result per template")
     };
@@ -383,16 +397,16 @@ fn detect_pass(
     out
 }
 
-/// Which way the product faces, from every wheeled template's two
-/// placements: the side whose placements cost less in sum
+/// Which way the product faces, from the two placements of every wheeled
+/// template of one kind: the side whose placements cost less in sum
 /// ([`crate::place::Fit::facing_cost`]). Coverage alone hardly tells a
 /// car from its mirror image; the rigid fit before the non-rigid step
 /// does better, since bending a mirrored template onto the picture is
-/// what the chamfer distance measures — and templates that disagree on
-/// the shape (car and pickup) still vote on the facing.
-fn facing(prepared: &[Result<Prepared, Box<Detection>>]) -> Option<&'static str> {
+/// what the chamfer distance measures — and templates of a kind that
+/// disagree on the shape (car and pickup) still vote on the facing.
+fn facing(prepared: &[&Prepared]) -> Option<&'static str> {
     let mut sum = [(0.0, 0usize); 2];
-    for (side, cost) in prepared.iter().flatten().flat_map(Prepared::costs) {
+    for (side, cost) in prepared.iter().flat_map(|p| p.costs()) {
         let k = usize::from(side == "right");
         sum[k].0 += cost;
         sum[k].1 += 1;
@@ -403,7 +417,7 @@ fn facing(prepared: &[Result<Prepared, Box<Detection>>]) -> Option<&'static str>
     }
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         // One line per placement, for weighing facing cues offline.
-        for p in prepared.iter().flatten() {
+        for p in prepared {
             for f in &p.fits {
                 eprintln!(
                     "facing-trace {} {} chamfer {:.5} score {:.4} top {:?}",
@@ -411,7 +425,7 @@ fn facing(prepared: &[Result<Prepared, Box<Detection>>]) -> Option<&'static str>
                 );
             }
         }
-        let votes: Vec<_> = prepared.iter().flatten().map(|p| p.top_vote).collect();
+        let votes: Vec<_> = prepared.iter().map(|p| p.top_vote).collect();
         eprintln!(
             "facing: cost left {l:.5} right {r:.5} (relative margin {:.3}), roof-top votes {votes:?}",
             (l - r).abs() / (0.5 * (l + r))
@@ -420,7 +434,7 @@ fn facing(prepared: &[Result<Prepared, Box<Detection>>]) -> Option<&'static str>
     // A near-tie (a symmetric cartoon, a bus) goes to the templates'
     // roof-top cue, which is steadier there than the tie's sign.
     if (l - r).abs() < crate::tuning::FACING_TIE * 0.5 * (l + r) {
-        let votes = prepared.iter().flatten().filter_map(|p| p.top_vote);
+        let votes = prepared.iter().filter_map(|p| p.top_vote);
         let left = votes.clone().filter(|&v| v == "left").count();
         let right = votes.filter(|&v| v == "right").count();
         if left != right {
@@ -444,11 +458,13 @@ fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
             tilt,
             ..
         } => {
-            // The body runs on past both wheels ([`hough::overhangs`]),
-            // unless the template says its wheels are its ends.
+            // The body runs on past both wheels ([`hough::overhangs`]);
+            // where the template says its wheels are its ends, it does not
+            // (a car's wheel pair is no motorcycle's).
             let body_beyond = |l: &Circle, r: &Circle| {
                 let [a, b] = hough::overhangs(&shared.edges, l, r);
-                !overhangs || a.min(b) as f64 >= crate::tuning::OVERHANG_EDGES * l.r.min(r.r)
+                let beyond = a.min(b) as f64 >= crate::tuning::OVERHANG_EDGES * l.r.min(r.r);
+                beyond == *overhangs
             };
             let pair = hough::wheel_pair(&shared.cands, (w, h), *radius_range, *tilt, &body_beyond);
             pair.map(|p| {
@@ -1531,6 +1547,31 @@ pub(crate) mod tests {
     /// The motorcycle template, as shipped.
     fn motorcycle() -> Template {
         Template::from_json(crate::BUILTIN_MOTORCYCLE, "motorcycle").unwrap()
+    }
+
+    #[test]
+    fn a_car_is_no_motorcycle_its_body_runs_past_the_wheels() {
+        // The motorcycle template's wheels are its ends; a car's body runs
+        // on past both. Offered a car with the motorcycle template beside
+        // the car's, the motorcycle's anchor refuses the car's wheels.
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let img = drawing_of(&car);
+        let bike = detect(&img, &motorcycle(), &Options::default(), &Host::detached());
+        let (l, x0, y0) = DRAWN;
+        let both = [x0, x0 + l].iter().all(|&cx| {
+            bike.wheels
+                .iter()
+                .any(|w| (w.cx - cx as f64).abs() < 20.0 && (w.cy - y0 as f64).abs() < 20.0)
+        });
+        assert!(!both, "{:?}", bike.wheels);
+        let d = detect_any(
+            &img,
+            &[car.clone(), motorcycle()],
+            &Options::default(),
+            &Host::detached(),
+        );
+        assert_eq!(d.template, car.id, "ranking {:?}", d.ranking);
+        assert_eq!(d.wheels.len(), 2);
     }
 
     #[test]

@@ -5,9 +5,9 @@
 //! curves, key points, wheel circles and confidences, all in the input
 //! image's pixels. What to look for comes from product templates (data:
 //! `templates/*.json`, `docs/template-guide.md`); by default every template
-//! of kind `car` is tried and the most confident result kept
-//! ([`load_templates`], [`detect_any`]); `template=motorcycle` is the
-//! two-wheeler, written as data the same way.
+//! of kind `car` or `motorcycle` is tried and the most confident result
+//! kept ([`load_templates`], [`detect_any`]); the motorcycle is a
+//! two-wheeler written as data the same way.
 //!
 //! ## How the parts fit
 //! Work happens at the paper's normalised width of 1500 px ([`raster`]).
@@ -58,8 +58,11 @@ use serde_json::json;
 
 pub use detect::{Detection, Options, detect, detect_any};
 
-/// The templates used when none is named: every car template (by kind).
-pub const DEFAULT_TEMPLATE: &str = "car";
+/// The templates used when none is named: every car and every motorcycle
+/// template (by kind). A motorcycle's wheels are its ends, so its template
+/// refuses a car's wheel pair, and each kind votes on its own facing
+/// (docs/benchmarks.md, "Motorcycles tried by default").
+pub const DEFAULT_TEMPLATE: &str = "car,motorcycle";
 
 /// The id tried first among several, and the one of [`BUILTIN_CAR`].
 pub const CAR_SIDE: &str = "org.restyle.car-side";
@@ -156,7 +159,8 @@ pub fn descriptor() -> FilterDescriptor {
         ParamSpec::text("template", "Template", DEFAULT_TEMPLATE).doc(
             "template ids on the template path (`restyle templates`), .json paths, or a product \
              kind (every template of that kind), comma-separated; several are all tried and the \
-             most confident kept (default `car`: the car side view and the pickup)",
+             most confident kept (default `car,motorcycle`: the car side view, the pickup and the \
+             motorcycle)",
         ),
     )
     .param(
