@@ -834,7 +834,7 @@ impl RestyleApp {
         ui.label("Detection");
         ui.horizontal(|ui| {
             let shown = if self.settings.template.is_empty() {
-                "every car template".to_owned()
+                "every car and motorcycle template".to_owned()
             } else {
                 self.settings.template.clone()
             };
@@ -845,7 +845,7 @@ impl RestyleApp {
                     ui.selectable_value(
                         &mut self.settings.template,
                         String::new(),
-                        "every car template",
+                        "every car and motorcycle template",
                     );
                     for t in &self.templates {
                         let text = if t.label.is_empty() {

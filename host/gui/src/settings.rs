@@ -19,7 +19,8 @@ pub struct Settings {
     pub window: Option<[f32; 2]>,
     /// Width of the side panel.
     pub panel_width: Option<f32>,
-    /// Template last used for detection (empty = every car template).
+    /// Template last used for detection (empty = the detect plugin's
+    /// default: every car and motorcycle template).
     pub template: String,
 }
 
