@@ -1327,6 +1327,14 @@ pub(crate) mod tests {
         }
     }
 
+    /// Both tyres grown to radius `r`, within 2.5 px.
+    fn assert_both_near(a: Circle, b: Circle, r: f64) {
+        assert!(
+            (a.r - r).abs() < 2.5 && (b.r - r).abs() < 2.5,
+            "{a:?} {b:?}"
+        );
+    }
+
     /// A wheel circle of radius `r` at `c`, as the Hough would give it.
     fn ring_circle(c: [f64; 2], r: f64) -> Circle {
         Circle {
@@ -1364,10 +1372,7 @@ pub(crate) mod tests {
         let rim = |c: [f64; 2]| ring_circle(c, 40.0);
         assert!(tyre_radii(&edges, rim(r)).iter().all(|&x| x < 50));
         let (a, b) = tyres_of(&edges, rim(l), rim(r));
-        assert!(
-            (a.r - 60.0).abs() < 2.5 && (b.r - 60.0).abs() < 2.5,
-            "{a:?} {b:?}"
-        );
+        assert_both_near(a, b, 60.0);
     }
 
     #[test]
@@ -1379,10 +1384,7 @@ pub(crate) mod tests {
         let edges = rings(&[(l, &[40.0, 60.0]), (r, &[40.0, 60.0])]);
         let arch = |c: [f64; 2]| ring_circle(c, 70.0);
         let (a, b) = tyres_of(&edges, arch(l), arch(r));
-        assert!(
-            (a.r - 60.0).abs() < 2.5 && (b.r - 60.0).abs() < 2.5,
-            "{a:?} {b:?}"
-        );
+        assert_both_near(a, b, 60.0);
     }
 
     #[test]
@@ -1399,10 +1401,7 @@ pub(crate) mod tests {
         let found = tyre_radii(&edges, circle(l));
         assert!(found.iter().all(|&x| x < 86), "{found:?}");
         let (a, b) = tyres_of(&edges, circle(l), circle(r));
-        assert!(
-            (a.r - 80.0).abs() < 2.5 && (b.r - 80.0).abs() < 2.5,
-            "{a:?} {b:?}"
-        );
+        assert_both_near(a, b, 80.0);
     }
 
     #[test]
