@@ -167,6 +167,17 @@ pub fn detect_any(
         last: Instant::now(),
         timings: Vec::new(),
     };
+    let min = crate::tuning::MIN_SIDE;
+    if img.width() < min || img.height() < min {
+        return Detection {
+            warnings: vec![format!(
+                "picture {} x {} px is too small to detect on: at least {min} px wide and high needed",
+                img.width(),
+                img.height()
+            )],
+            ..Detection::default()
+        };
+    }
     host.progress(0.0, "normalising");
     let work = raster::working(img);
     clock.lap("normalise");
@@ -1267,6 +1278,29 @@ pub(crate) mod tests {
         for k in ["hood_front", "roof_top", "arch_top_front", "belt_front"] {
             assert_eq!(dir(k), None, "{k}");
         }
+    }
+
+    #[test]
+    fn a_picture_too_small_for_two_wheels_is_refused_at_once() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let min = crate::tuning::MIN_SIDE;
+        for (w, h) in [(1, 1), (8, 8), (min - 1, 200), (400, min - 1)] {
+            let px = vec![128u8; (w * h * 3) as usize];
+            let img = Image::new(w, h, ColorLayout::Rgb, Pixels::U8(px)).unwrap();
+            let d = detect(&img, &car, &Options::default(), &Host::detached());
+            assert!(d.curves.is_empty() && d.wheels.is_empty());
+            let size = format!("{w} x {h} px is too small");
+            assert!(
+                d.warnings.iter().any(|m| m.contains(&size)),
+                "{:?}",
+                d.warnings
+            );
+        }
+        // At the least size detection runs (and finds nothing on grey).
+        let px = vec![128u8; (min * min * 3) as usize];
+        let img = Image::new(min, min, ColorLayout::Rgb, Pixels::U8(px)).unwrap();
+        let d = detect(&img, &car, &Options::default(), &Host::detached());
+        assert!(!d.warnings.iter().any(|m| m.contains("too small")));
     }
 
     #[test]

@@ -288,6 +288,16 @@ pub const MIN_WHEELBASE: f64 = 0.3;
 /// tyre radius 20 % off; the synthetic sets were not run.
 pub const MIN_WHEEL_RADIUS: f64 = 0.03;
 
+/// The least width and height, in pixels, of a picture detection looks
+/// at ([`crate::detect::detect_any`]); a smaller one gets a warning and
+/// no curves. At 16 px a wheel of [`MIN_WHEEL_RADIUS`] is a pixel across,
+/// so nothing smaller can show two; and enlarging a few pixels to the
+/// working width blurred by [`UPSCALE_BLUR`] × the factor took 140 s (1 × 1
+/// px), 71 s (2 × 2) and 13 s (8 × 8) in a debug build. The smallest
+/// pictures of the benchmark are 82 × 42 (synthetic) and 200 × 66 (real),
+/// so no benchmark picture meets it.
+pub const MIN_SIDE: u32 = 16;
+
 /// The least lower-half support of a tyre candidate, per unit of arc (a
 /// ring seen all round has about 1; [`crate::tyres`]). Candidates must
 /// also reach 0.3 of the wheel's best ring; a wheel's outline at the size
