@@ -442,6 +442,21 @@ fn facing(prepared: &[&Prepared]) -> Option<&'static str> {
             (l - r).abs() / (0.5 * (l + r))
         );
     }
+    // More than two axles: the front one stands alone under the cab,
+    // the others are bunched at the rear (a lorry's tandem, a coach's tag
+    // axle). That outranks the shape, which no template of a lorry holds.
+    let axles: Vec<&'static str> = prepared
+        .iter()
+        .filter_map(|p| match &p.anchor {
+            AnchorFound::Wheels(w) => axle_vote(w),
+            AnchorFound::Box(_) => None,
+        })
+        .collect();
+    if let Some(&first) = axles.first()
+        && axles.iter().all(|&v| v == first)
+    {
+        return Some(first);
+    }
     // A near-tie (a symmetric cartoon, a bus) goes to the templates'
     // roof-top cue, which is steadier there than the tie's sign.
     if (l - r).abs() < crate::tuning::FACING_TIE * 0.5 * (l + r) {
@@ -453,6 +468,24 @@ fn facing(prepared: &[&Prepared]) -> Option<&'static str> {
         }
     }
     Some(if l <= r { "left" } else { "right" })
+}
+
+/// The facing told by the axles between a pair's wheels: the end whose
+/// wheel is farther from its neighbour by more than
+/// [`crate::tuning::AXLE_GAP_RATIO`] is the front. None with two axles or
+/// even gaps.
+fn axle_vote(p: &hough::WheelPair) -> Option<&'static str> {
+    let xs: Vec<f64> = p.middle.iter().flatten().map(|c| c.cx).collect();
+    let (first, last) = (xs.first()?, xs.last()?);
+    let (left, right) = (first - p.left.cx, p.right.cx - last);
+    let k = crate::tuning::AXLE_GAP_RATIO;
+    if left > k * right {
+        Some("left")
+    } else if right > k * left {
+        Some("right")
+    } else {
+        None
+    }
 }
 
 /// Where a template anchors on this picture: its wheel pair among the
@@ -1821,6 +1854,76 @@ pub(crate) mod tests {
             roof < 0.015 * 1.6 * DRAWN.0 as f64,
             "roof {roof:.1} px apart"
         );
+    }
+
+    /// A box body, the same seen from either side, on axles at these
+    /// positions (wheelbase units, front wheel 0, rear 1), as drawn at
+    /// [`DRAWN`].
+    fn box_on_axles(axles: &[f32]) -> Image {
+        use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+        let (l, x0, y0) = DRAWN;
+        let mut pix = Pixmap::new(1400, 720).unwrap();
+        pix.fill(Color::WHITE);
+        let mut ink = Paint::default();
+        ink.set_color_rgba8(20, 20, 20, 255);
+        ink.anti_alias = true;
+        let body = Rect::from_ltrb(x0 - 0.25 * l, y0 - 0.55 * l, x0 + 1.25 * l, y0 - 0.02 * l);
+        let stroke = Stroke {
+            width: 3.0,
+            ..Stroke::default()
+        };
+        let path = PathBuilder::from_rect(body.unwrap());
+        pix.stroke_path(&path, &ink, &stroke, Transform::identity(), None);
+        let mut rim = Paint::default();
+        rim.set_color_rgba8(190, 190, 190, 255);
+        for cx in axles.iter().map(|a| x0 + a * l) {
+            for (r, paint) in [(0.11 * l, &ink), (0.066 * l, &rim)] {
+                let circle = PathBuilder::from_circle(cx, y0, r).unwrap();
+                pix.fill_path(
+                    &circle,
+                    paint,
+                    FillRule::Winding,
+                    Transform::identity(),
+                    None,
+                );
+            }
+        }
+        let px: Vec<u8> = pix
+            .pixels()
+            .iter()
+            .flat_map(|p| [p.red(), p.green(), p.blue()])
+            .collect();
+        Image::new(1400, 720, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+    }
+
+    #[test]
+    fn a_lorry_faces_the_end_whose_axle_stands_alone() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        // The same box both times: only the axles tell the front.
+        for (axles, front) in [([0.0, 0.72, 1.0], "left"), ([0.0, 0.28, 1.0], "right")] {
+            let d = detect(
+                &box_on_axles(&axles),
+                &car,
+                &Options::default(),
+                &Host::detached(),
+            );
+            assert_eq!(d.middle_wheels.len(), 1, "{axles:?}: {:?}", d.warnings);
+            assert_eq!(d.front_is, Some(front), "{axles:?}");
+        }
+        // Even gaps tell nothing: the rule stays out of it.
+        let p = |cx| Circle {
+            cx,
+            cy: 0.0,
+            r: 1.0,
+            score: 1.0,
+        };
+        let even = hough::WheelPair {
+            left: p(0.0),
+            right: p(10.0),
+            score: 1.0,
+            middle: [Some(p(4.8)), None],
+        };
+        assert_eq!(axle_vote(&even), None);
     }
 
     #[test]

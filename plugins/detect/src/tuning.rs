@@ -143,6 +143,15 @@ pub const TEMPLATE_MARGIN: f64 = 0.05;
 /// 52, 40 and 1.
 pub const FACING_COVERAGE: f64 = 0.5;
 
+/// A vehicle with axles between its wheel pair faces the end whose wheel
+/// stands farther from its neighbour, when that gap is more than this ×
+/// the other end's (`detect::axle_vote`): a lorry's, fire truck's or
+/// tri-axle coach's front axle is alone under the cab, the rest bunched
+/// at the rear (a twin-steer 8x4's front pair, 1.9 m apart, is still
+/// wider than its 1.35 m rear tandem). Value and sweep: see
+/// docs/benchmarks.md, "Axles tell a lorry's front".
+pub const AXLE_GAP_RATIO: f64 = 1.2;
+
 /// When the two facings' summed costs differ by less than this (relative),
 /// the templates' roof-top cue decides instead (`detect::facing`). The
 /// real set's cartoon saloon, nearly symmetric, differs by 0.014 and
