@@ -514,6 +514,8 @@ fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
             pair.map(|p| {
                 let p = hough::outer_axles(&shared.cands, p, &body_beyond);
                 let (left, right) = tyres_of(&shared.edges, p.left, p.right);
+                // A rim the edges could not grow, grown by its rubber.
+                let (left, right) = crate::tyres::rubber_pair(&shared.work.rgb, left, right);
                 // Middle axles keep the ends' tyre size (one lorry, one tyre).
                 let grow = |c: Circle| Circle {
                     r: 0.5 * (left.r + right.r),

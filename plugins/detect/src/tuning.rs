@@ -297,6 +297,24 @@ pub const MIN_WHEELBASE: f64 = 0.3;
 /// tyre radius 20 % off; the synthetic sets were not run.
 pub const MIN_WHEEL_RADIUS: f64 = 0.03;
 
+/// How much darker (a share of the rim's brightness) the ring just
+/// outside a wheel circle must be than the ring just inside it for the
+/// circle to be a light rim in dark rubber ([`crate::tyres::rim_to_tyre`]),
+/// and how steep (the same share, over a fifth of a rim radius) the
+/// brightness rise at the rubber's end. Chosen on the true circles of
+/// synthetic seed 1 and the real set, before any detection run: taking
+/// each wheel's true rim as the circle, 0.4 / 0.15 grow 402 of 430 painted
+/// rims, 55 of 56 flat ones and 11 of 12 real ones to within 10 % of their
+/// tyre (3 painted ones too small, the rest left alone), and take no true
+/// tyre circle for a rim (0 of 570); absolute thresholds of 0.1 / 0.04
+/// grew 389, 49 and 10. Line drawings are left alone (their tyres are not
+/// darker than their rims). Detection runs: docs/benchmarks.md, "A rim in
+/// dark rubber".
+pub const RIM_DARKER: f64 = 0.4;
+
+/// See [`RIM_DARKER`].
+pub const RUBBER_END: f64 = 0.15;
+
 /// The least width and height, in pixels, of a picture detection looks
 /// at ([`crate::detect::detect_any`]); a smaller one gets a warning and
 /// no curves. At 16 px a wheel of [`MIN_WHEEL_RADIUS`] is a pixel across,

@@ -1,11 +1,16 @@
 //! Tyre growth: a wheel circle found by the Hough transform may be the
 //! rim or the arch; the tyre is the concentric circle with lower-half
-//! edge support, grown as a pair of one size.
+//! edge support, grown as a pair of one size ([`tyres_of`]). Where the
+//! tyre's outline shows no edge (dark rubber on a dark shadow, a small
+//! picture enlarged), a light rim inside dark rubber is grown to the
+//! rubber's end by brightness instead ([`rim_to_tyre`]).
 
 use crate::edges::Edges;
 use crate::hough::{self, Circle};
+use crate::raster::Rgbf;
 use crate::tuning::{
-    TYRE_BELOW, TYRE_FLANK, TYRE_FLANK_SHARE, TYRE_FLOOR, TYRE_NEAR, TYRE_RATIO, TYRE_WEAKER,
+    RIM_DARKER, RUBBER_END, TYRE_BELOW, TYRE_FLANK, TYRE_FLANK_SHARE, TYRE_FLOOR, TYRE_NEAR,
+    TYRE_RATIO, TYRE_WEAKER,
 };
 
 /// Both wheels grown to their tyres ([`tyre_radii`]). A car's two tyres
@@ -199,4 +204,216 @@ impl Profile {
 #[cfg(test)]
 pub(crate) fn tyre_radii(edges: &Edges, c: Circle) -> Vec<usize> {
     Profile::of(edges, c).candidates(c)
+}
+
+/// Whether `c` is a light rim in dark rubber, and the tyre's radius
+/// around it by brightness alone where the rubber's end is seen. A rim is
+/// lighter just inside its circle (all round) than just outside (the
+/// lower sides: the top is in the arch's dark well, the bottom often in
+/// the shadow) by [`RIM_DARKER`] of itself; a tyre's circle is the other
+/// way round, or even. The tyre ends where the brightness rises most
+/// steeply going outward, along rays of the lower sides (0–60° below the
+/// horizontal, both sides), by more than [`RUBBER_END`] of the rim's
+/// brightness; the median over the rays that show one, when at least
+/// 40 % do.
+pub(crate) fn rim_to_tyre(rgb: &Rgbf, c: Circle) -> Rubber {
+    let (w, h) = (rgb.width() as f64, rgb.height() as f64);
+    let lum = |x: f64, y: f64| -> Option<f64> {
+        if x < 0.0 || y < 0.0 || x + 1.0 >= w || y + 1.0 >= h {
+            return None;
+        }
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let at = |dx: u32, dy: u32| {
+            let p = rgb.get_pixel(x0 as u32 + dx, y0 as u32 + dy).0;
+            0.299 * p[0] as f64 + 0.587 * p[1] as f64 + 0.114 * p[2] as f64
+        };
+        Some(
+            at(0, 0) * (1.0 - fx) * (1.0 - fy)
+                + at(1, 0) * fx * (1.0 - fy)
+                + at(0, 1) * (1.0 - fx) * fy
+                + at(1, 1) * fx * fy,
+        )
+    };
+    let ray = |deg: f64, k: f64| {
+        let t = deg.to_radians();
+        lum(c.cx + k * c.r * t.cos(), c.cy + k * c.r * t.sin())
+    };
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (!v.is_empty()).then(|| v[v.len() / 2])
+    };
+    // y points down: positive angles are below the horizontal.
+    let sides: Vec<f64> = (0..=10)
+        .map(|k| 6.0 * k as f64)
+        .flat_map(|a| [a, 180.0 - a])
+        .collect();
+    let all: Vec<f64> = (0..36).map(|k| 10.0 * k as f64).collect();
+    let ring = |lo: f64, hi: f64, angles: &[f64]| {
+        median(
+            angles
+                .iter()
+                .flat_map(|&a| (0..4).filter_map(move |j| ray(a, lo + (hi - lo) * j as f64 / 3.0)))
+                .collect(),
+        )
+    };
+    let (Some(inside), Some(outside)) = (ring(0.75, 0.92, &all), ring(1.08, 1.25, &sides)) else {
+        return Rubber::NotRim;
+    };
+    if outside > (1.0 - RIM_DARKER) * inside || inside - outside < 0.02 {
+        return Rubber::NotRim;
+    }
+    // Steps of 0.05 radii from 1.1 to 2.05; the rise is taken over ±0.1.
+    let ends: Vec<f64> = sides
+        .iter()
+        .filter_map(|&a| {
+            let profile: Vec<Option<f64>> =
+                (0..20).map(|i| ray(a, 1.1 + 0.05 * i as f64)).collect();
+            (2..profile.len() - 2)
+                .filter_map(|i| Some((i, profile[i + 2]? - profile[i - 2]?)))
+                .filter(|&(_, rise)| rise > RUBBER_END * inside.max(0.05))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(i, _)| 1.1 + 0.05 * i as f64)
+        })
+        .collect();
+    if (ends.len() as f64) < 0.4 * sides.len() as f64 {
+        return Rubber::Rim(None);
+    }
+    Rubber::Rim(median(ends).map(|k| k * c.r))
+}
+
+/// What brightness says of a wheel circle ([`rim_to_tyre`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Rubber {
+    /// Not a light rim in dark rubber (a tyre, a drawn wheel, no wheel).
+    NotRim,
+    /// A rim, with its tyre's radius where the rubber's end is seen.
+    Rim(Option<f64>),
+}
+
+/// Both wheels of a pair grown from rim to tyre by brightness, where the
+/// edges could not ([`rim_to_tyre`]), keeping the pair one size: a growth
+/// that leaves the two more than [`TYRE_RATIO`] apart is refused (a dark
+/// pole across a tyre made it look like a rim), and a rim whose rubber's
+/// end is unseen takes its partner's tyre when the two were one size.
+pub(crate) fn rubber_pair(rgb: &Rgbf, a: Circle, b: Circle) -> (Circle, Circle) {
+    let one_size = |x: f64, y: f64| x.max(y) <= TYRE_RATIO * x.min(y);
+    let (ja, jb) = (rim_to_tyre(rgb, a), rim_to_tyre(rgb, b));
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        eprintln!("rubber r {:.1} {ja:?}, r {:.1} {jb:?}", a.r, b.r);
+    }
+    let ra = match (ja, jb) {
+        (Rubber::Rim(Some(x)), Rubber::Rim(Some(_))) => x,
+        (Rubber::Rim(Some(x)), Rubber::NotRim) if one_size(x, b.r) => x,
+        (Rubber::Rim(None), Rubber::Rim(Some(y))) if one_size(a.r, b.r) => y,
+        _ => a.r,
+    };
+    let rb = match (jb, ja) {
+        (Rubber::Rim(Some(y)), Rubber::Rim(Some(_))) => y,
+        (Rubber::Rim(Some(y)), Rubber::NotRim) if one_size(y, a.r) => y,
+        (Rubber::Rim(None), Rubber::Rim(Some(x))) if one_size(a.r, b.r) => x,
+        _ => b.r,
+    };
+    (Circle { r: ra, ..a }, Circle { r: rb, ..b })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A painted wheel at (100, 100): a light rim of radius 20 in black
+    /// rubber to 30, under a dark well to 36 (upper half), over a dark
+    /// shadow (below 120), on a light grey background; `rubber` and
+    /// `rim` set the two brightnesses.
+    fn wheel(rubber: f32, rim: f32) -> Rgbf {
+        Rgbf::from_fn(200, 200, |x, y| {
+            let (dx, dy) = (x as f32 + 0.5 - 100.0, y as f32 + 0.5 - 100.0);
+            let d = dx.hypot(dy);
+            let v = if d < 20.0 {
+                rim
+            } else if d < 30.0 {
+                rubber
+            } else if (d < 36.0 && dy < 0.0) || (y > 120 && dx.abs() < 15.0) {
+                0.1
+            } else {
+                0.7
+            };
+            image::Rgb([v; 3])
+        })
+    }
+
+    fn circle(r: f64) -> Circle {
+        Circle {
+            cx: 100.0,
+            cy: 100.0,
+            r,
+            score: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_light_rim_in_dark_rubber_grows_to_the_rubbers_end() {
+        let img = wheel(0.08, 0.75);
+        let Rubber::Rim(Some(r)) = rim_to_tyre(&img, circle(20.0)) else {
+            panic!("a rim")
+        };
+        assert!((r - 30.0).abs() < 2.0, "{r}");
+        // The same in low light (an eighth as bright): the tests are
+        // relative to the rim's brightness.
+        let dark = Rgbf::from_fn(200, 200, |x, y| {
+            image::Rgb(img.get_pixel(x, y).0.map(|v| v / 8.0))
+        });
+        let Rubber::Rim(Some(r)) = rim_to_tyre(&dark, circle(20.0)) else {
+            panic!("a rim in low light")
+        };
+        assert!((r - 30.0).abs() < 2.0, "{r}");
+    }
+
+    #[test]
+    fn the_pair_stays_one_size() {
+        // Two rims: both grown.
+        let rims = wheel(0.08, 0.75);
+        let (a, b) = rubber_pair(&rims, circle(20.0), circle(20.0));
+        assert!(
+            (a.r - 30.0).abs() < 2.0 && (b.r - 30.0).abs() < 2.0,
+            "{a:?} {b:?}"
+        );
+        // A tyre (dark rubber to 30) beside a wheel whose circle at 30 is
+        // a light disc in rubber to 45 (a dark pole across its tyre, say):
+        // growing that one would leave the pair half as large again.
+        let scene = Rgbf::from_fn(400, 200, |x, y| {
+            let at = |cx: f32| (x as f32 + 0.5 - cx).hypot(y as f32 + 0.5 - 100.0);
+            let (l, r) = (at(100.0), at(300.0));
+            let v = if l < 20.0 || r < 30.0 {
+                0.75
+            } else if l < 30.0 || r < 45.0 {
+                0.08
+            } else {
+                0.7
+            };
+            image::Rgb([v; 3])
+        });
+        let tyre = circle(30.0);
+        let other = Circle { cx: 300.0, ..tyre };
+        assert_eq!(rim_to_tyre(&scene, tyre), Rubber::NotRim);
+        assert!(matches!(rim_to_tyre(&scene, other), Rubber::Rim(Some(_))));
+        let (a, b) = rubber_pair(&scene, tyre, other);
+        assert_eq!((a.r, b.r), (30.0, 30.0));
+    }
+
+    #[test]
+    fn a_tyre_or_a_drawn_wheel_is_left_alone() {
+        // The tyre's own circle: dark inside, lighter outside.
+        assert_eq!(
+            rim_to_tyre(&wheel(0.08, 0.75), circle(30.0)),
+            Rubber::NotRim
+        );
+        // A line drawing's wheel: rubber as light as the rim.
+        assert_eq!(
+            rim_to_tyre(&wheel(0.75, 0.75), circle(20.0)),
+            Rubber::NotRim
+        );
+        // A circle on a plain patch.
+        assert_eq!(rim_to_tyre(&wheel(0.7, 0.7), circle(40.0)), Rubber::NotRim);
+    }
 }
