@@ -59,6 +59,11 @@ pub struct Constraints {
     /// How far (frame units) from its registered place the curve may lie.
     #[serde(default = "default_search")]
     pub search: f64,
+    /// Trace the curve again between the ends of its found neighbours (the
+    /// curves sharing its two key points) when it misses them: a rocker
+    /// between its wheel arches, not on the ground shadow below.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub meet_neighbours: bool,
 }
 
 fn default_true() -> bool {
@@ -78,6 +83,7 @@ impl Default for Constraints {
         Self {
             orientation: Orientation::Any,
             search: default_search(),
+            meet_neighbours: false,
         }
     }
 }

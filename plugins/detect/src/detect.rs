@@ -858,13 +858,14 @@ fn conclude(
         AnchorFound::Wheels(p) => p.score.clamp(0.0, 1.0),
         AnchorFound::Box(_) => 1.0,
     };
-    out.confidence = (anchor_score * coverage).sqrt();
     let n_curves = template.curves.len().max(1) as f64;
+    let found = (n_curves - missing.len() as f64) / n_curves;
+    out.confidence = (anchor_score * coverage).sqrt();
     out.evidence = vec![
         ("anchor", anchor_score),
         ("coverage", coverage),
         ("chamfer", best.chamfer),
-        ("found", (n_curves - missing.len() as f64) / n_curves),
+        ("found", found),
     ];
     // Key points: where the found curves start and end; the wheel centres
     // where the wheels are; a point at a curve's extreme along the length
@@ -1143,7 +1144,7 @@ pub(crate) mod tests {
         lift: impl Fn([f64; 2]) -> [f64; 2],
         middle: &[f32],
     ) -> Image {
-        use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
+        use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Stroke, Transform};
         let (l, x0, y0) = DRAWN;
         let (w, h) = (1400u32, 720u32);
         let at = |p: restyle_sdk::Point| {
@@ -1178,11 +1179,23 @@ pub(crate) mod tests {
         let Anchor::Wheels { radius, .. } = t.anchor else {
             panic!("a wheel-anchored template")
         };
+        let axles: Vec<f32> = [0.0, 1.0].iter().chain(middle).copied().collect();
+        with_wheels(pix, &axles, radius as f32)
+    }
+
+    /// `pix` with an inked wheel of tyre radius `radius` (wheelbases) and
+    /// a grey rim at each axle (wheelbase units, placed as [`DRAWN`]), as
+    /// an RGB image.
+    fn with_wheels(mut pix: tiny_skia::Pixmap, axles: &[f32], radius: f32) -> Image {
+        use tiny_skia::{FillRule, Paint, PathBuilder, Transform};
+        let (l, x0, y0) = DRAWN;
+        let mut ink = Paint::default();
+        ink.set_color_rgba8(20, 20, 20, 255);
+        ink.anti_alias = true;
         let mut rim = Paint::default();
         rim.set_color_rgba8(190, 190, 190, 255);
-        let axles: Vec<f32> = [0.0, 1.0].iter().chain(middle).copied().collect();
         for cx in axles.iter().map(|a| x0 + a * l) {
-            for (r, paint) in [(radius as f32 * l, &ink), (0.6 * radius as f32 * l, &rim)] {
+            for (r, paint) in [(radius * l, &ink), (0.6 * radius * l, &rim)] {
                 let circle = PathBuilder::from_circle(cx, y0, r).unwrap();
                 pix.fill_path(
                     &circle,
@@ -1193,6 +1206,7 @@ pub(crate) mod tests {
                 );
             }
         }
+        let (w, h) = (pix.width(), pix.height());
         let px: Vec<u8> = pix
             .pixels()
             .iter()
@@ -1862,7 +1876,7 @@ pub(crate) mod tests {
     /// positions (wheelbase units, front wheel 0, rear 1), as drawn at
     /// [`DRAWN`].
     fn box_on_axles(axles: &[f32]) -> Image {
-        use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+        use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
         let (l, x0, y0) = DRAWN;
         let mut pix = Pixmap::new(1400, 720).unwrap();
         pix.fill(Color::WHITE);
@@ -1876,26 +1890,7 @@ pub(crate) mod tests {
         };
         let path = PathBuilder::from_rect(body.unwrap());
         pix.stroke_path(&path, &ink, &stroke, Transform::identity(), None);
-        let mut rim = Paint::default();
-        rim.set_color_rgba8(190, 190, 190, 255);
-        for cx in axles.iter().map(|a| x0 + a * l) {
-            for (r, paint) in [(0.11 * l, &ink), (0.066 * l, &rim)] {
-                let circle = PathBuilder::from_circle(cx, y0, r).unwrap();
-                pix.fill_path(
-                    &circle,
-                    paint,
-                    FillRule::Winding,
-                    Transform::identity(),
-                    None,
-                );
-            }
-        }
-        let px: Vec<u8> = pix
-            .pixels()
-            .iter()
-            .flat_map(|p| [p.red(), p.green(), p.blue()])
-            .collect();
-        Image::new(1400, 720, ColorLayout::Rgb, Pixels::U8(px)).unwrap()
+        with_wheels(pix, axles, 0.11)
     }
 
     #[test]
@@ -1926,6 +1921,51 @@ pub(crate) mod tests {
             middle: [Some(p(4.8)), None],
         };
         assert_eq!(axle_vote(&even), None);
+    }
+
+    #[test]
+    fn a_rocker_is_traced_between_its_arches_not_on_the_shadow_below() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let (l, x0, y0) = DRAWN;
+        let mut img = drawing_of(&car);
+        let w = img.width() as usize;
+        // A shadow's edge under the body, darker and longer than the
+        // rocker (drawn faint), 0.06 wheelbases below it, within the
+        // tyres' reach.
+        let shadow = y0 + 0.08 * l;
+        let Pixels::U8(px) = img.pixels_mut() else {
+            panic!("8-bit drawing")
+        };
+        let drawn_at = y0 + 0.02 * l;
+        for y in (drawn_at as usize - 4)..=(drawn_at as usize + 4) {
+            for x in ((x0 + 0.2 * l) as usize)..((x0 + 0.8 * l) as usize) {
+                let p = &mut px[(y * w + x) * 3..(y * w + x) * 3 + 3];
+                if p[0] < 128 {
+                    p.copy_from_slice(&[170, 170, 170]);
+                }
+            }
+        }
+        for y in (shadow as usize - 1)..=(shadow as usize + 1) {
+            for x in ((x0 + 0.12 * l) as usize)..((x0 + 0.88 * l) as usize) {
+                px[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&[20, 20, 20]);
+            }
+        }
+        let d = detect(&img, &car, &Options::default(), &Host::detached());
+        let rocker = d
+            .curves
+            .iter()
+            .find(|c| c.label == "rocker_line")
+            .expect("a rocker");
+        let n = rocker.source.segment_count() as f64;
+        let mean_y = (0..=20)
+            .map(|k| rocker.source.eval(n * k as f64 / 20.0).y)
+            .sum::<f64>()
+            / 21.0;
+        let drawn = f64::from(drawn_at);
+        assert!(
+            (mean_y - drawn).abs() < 8.0,
+            "rocker at y {mean_y:.1}, drawn at {drawn}, shadow at {shadow}"
+        );
     }
 
     #[test]

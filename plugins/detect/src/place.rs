@@ -60,6 +60,102 @@ pub(crate) fn top_edges(index: &PointIndex, anchor: &AnchorFound) -> Option<[f64
     ])
 }
 
+/// Curves that meet at key points are traced again between their
+/// neighbours' ends where they missed them, when their template asks
+/// (`meet_neighbours`): a rocker traced on the ground shadow below the
+/// body while both arches end on the body's lower edge.
+/// A curve is re-traced when found neighbours (coverage at least
+/// [`crate::tuning::JOINT_COVERAGE`]) end at both its key points and its
+/// own ends lie farther than [`crate::tuning::JOINT_MISS`] (frame units)
+/// from theirs: its first trace bent so its ends land on theirs, in the
+/// same band. The new trace is kept when it is found and ends closer to
+/// its neighbours.
+fn rejoin(
+    template: &Template,
+    index: &PointIndex,
+    traced: &mut [(usize, select::Traced)],
+    total: &mut f64,
+    covered: &mut f64,
+    scale: f64,
+    frame: &Frame,
+) {
+    let miss = crate::tuning::JOINT_MISS * scale;
+    let dist = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    // Where the found curves end, by key point (from the first traces).
+    let mut ends: Vec<(&str, [f64; 2], usize)> = Vec::new();
+    for (ci, t) in traced.iter() {
+        if t.coverage < crate::tuning::JOINT_COVERAGE || t.points.len() < 2 {
+            continue;
+        }
+        let c = &template.curves[*ci];
+        ends.push((c.from.as_str(), t.points[0], *ci));
+        ends.push((c.to.as_str(), *t.points.last().expect("two points"), *ci));
+    }
+    let mean_end = |name: &str, not: usize| {
+        let v: Vec<[f64; 2]> = ends
+            .iter()
+            .filter(|(n, _, ci)| *n == name && *ci != not)
+            .map(|(_, p, _)| *p)
+            .collect();
+        (!v.is_empty()).then(|| {
+            let n = v.len() as f64;
+            [
+                v.iter().map(|p| p[0]).sum::<f64>() / n,
+                v.iter().map(|p| p[1]).sum::<f64>() / n,
+            ]
+        })
+    };
+    let mut redone = Vec::new();
+    for (k, (ci, t)) in traced.iter().enumerate() {
+        let c = &template.curves[*ci];
+        if !c.constraints.meet_neighbours {
+            continue;
+        }
+        let (Some(a), Some(b)) = (mean_end(&c.from, *ci), mean_end(&c.to, *ci)) else {
+            continue;
+        };
+        if t.points.len() < 2 {
+            continue;
+        }
+        let (p0, p1) = (t.points[0], *t.points.last().expect("two points"));
+        let off = dist(p0, a).max(dist(p1, b));
+        if off <= miss {
+            continue;
+        }
+        // The first trace, its ends moved onto the neighbours', the
+        // shift shared out along it.
+        let n = t.points.len() - 1;
+        let (da, db) = ([a[0] - p0[0], a[1] - p0[1]], [b[0] - p1[0], b[1] - p1[1]]);
+        let poly: Vec<[f64; 2]> = t
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let u = i as f64 / n as f64;
+                [
+                    p[0] + (1.0 - u) * da[0] + u * db[0],
+                    p[1] + (1.0 - u) * da[1] + u * db[1],
+                ]
+            })
+            .collect();
+        let band = c.constraints.search * scale;
+        let again = select::trace(index, &poly, band, frame.axis(c.constraints.orientation));
+        if again.coverage < crate::tuning::MIN_CURVE_COVERAGE || again.points.len() < 2 {
+            continue;
+        }
+        let (q0, q1) = (again.points[0], *again.points.last().expect("two points"));
+        if dist(q0, a).max(dist(q1, b)) < off {
+            redone.push((k, again));
+        }
+    }
+    for (k, again) in redone {
+        let t = &mut traced[k].1;
+        *total += again.points.len() as f64 - t.points.len() as f64;
+        *covered += again.points.len() as f64 * again.coverage - t.points.len() as f64 * t.coverage;
+        *t = again;
+    }
+}
+
 /// Place the template by `frame`, register it, and trace every curve.
 pub(crate) fn place(
     template: &Template,
@@ -162,6 +258,15 @@ pub(crate) fn place(
         covered += t.points.len() as f64 * t.coverage;
         traced.push((ci, t));
     }
+    rejoin(
+        template,
+        index,
+        &mut traced,
+        &mut total,
+        &mut covered,
+        scale,
+        &frame,
+    );
     Fit {
         frame,
         deformation,

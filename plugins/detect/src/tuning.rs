@@ -297,6 +297,21 @@ pub const MIN_WHEELBASE: f64 = 0.3;
 /// tyre radius 20 % off; the synthetic sets were not run.
 pub const MIN_WHEEL_RADIUS: f64 = 0.03;
 
+/// A curve is traced again between the ends of its neighbours at its two
+/// key points (`place::rejoin`) when those neighbours cover at least this
+/// share of their length with edges and its own ends are more than
+/// [`JOINT_MISS`] (frame units: wheelbases) from theirs (for the curves
+/// whose template sets `meet_neighbours`: the car templates' rocker). The
+/// rocker's shadow runs 0.06–0.08 wheelbases below it. JOINT_MISS 0.03 /
+/// 0.015: seed 1 the same to the picture (rockers 153 of 230, all
+/// targets 117), seed 2 rockers 125 / 126 of 207, all targets 93 / 94;
+/// the real set the same. JOINT_COVERAGE: see docs/benchmarks.md, "Curves
+/// traced between their neighbours".
+pub const JOINT_COVERAGE: f64 = 0.5;
+
+/// See [`JOINT_COVERAGE`].
+pub const JOINT_MISS: f64 = 0.03;
+
 /// How much darker (a share of the rim's brightness) the ring just
 /// outside a wheel circle must be than the ring just inside it for the
 /// circle to be a light rim in dark rubber ([`crate::tyres::rim_to_tyre`]),

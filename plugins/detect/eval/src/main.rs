@@ -199,9 +199,20 @@ fn main() {
     let group = flag("--group");
     let template_id = flag("--template").unwrap_or_else(|| restyle_detect::DEFAULT_TEMPLATE.into());
     let templates = match load_templates(&template_id) {
-        Ok((t, notes)) => {
+        Ok((mut t, notes)) => {
             for n in notes {
                 eprintln!("detect-eval: {n}");
+            }
+            // The repository's own templates where they exist, not copies
+            // staged beside an executable earlier (`target/release/
+            // templates/`, found first on the template path): a benchmark
+            // measures the templates as they are being edited.
+            let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../templates");
+            let (fresh, _) = restyle_sdk::paths::read_templates(&[repo]);
+            for t in &mut t {
+                if let Some((f, _)) = fresh.iter().find(|(f, _)| f.id == t.id) {
+                    *t = f.clone();
+                }
             }
             t
         }
