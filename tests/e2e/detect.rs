@@ -64,7 +64,7 @@ fn detect_finds_the_wheels_and_lines_of_the_bundled_car_then_overlay_draws_them(
             "org.restyle.motorcycle-side"
         ]
     );
-    assert!(file["meta"]["confidence"].as_f64().unwrap() >= 0.35);
+    assert!(file["meta"]["confidence"].as_f64().unwrap() >= 0.25);
     let labels: Vec<&str> = file["curves"]
         .as_array()
         .unwrap()
@@ -158,7 +158,7 @@ fn a_picture_without_a_car_gets_no_curves_and_a_warning() {
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&curves).unwrap()).unwrap();
     assert_eq!(file["curves"].as_array().map_or(0, Vec::len), 0, "{file}");
-    assert!(file["meta"]["confidence"].as_f64().unwrap() < 0.35);
+    assert!(file["meta"]["confidence"].as_f64().unwrap() < 0.25);
     assert!(
         r.stderr.contains("car") || r.stderr.contains("wheel"),
         "{}",

@@ -66,7 +66,7 @@ impl Default for Options {
             split_tol: 3.0,
             merge_tol: 5.0,
             min_piece: 15.0,
-            min_confidence: 0.35,
+            min_confidence: 0.25,
             debug: None,
         }
     }
@@ -86,8 +86,12 @@ pub struct Detection {
     pub wheels: Vec<Circle>,
     /// Axles between those, front to rear (lorries, buses).
     pub middle_wheels: Vec<Circle>,
-    /// Overall confidence (0..1).
+    /// Overall confidence (0..1): [`Detection::fit`] × the share of the
+    /// template's curves found.
     pub confidence: f64,
+    /// How well the template lies on the picture: √(anchor score × mean
+    /// curve coverage). Templates are ranked by it.
+    pub fit: f64,
     /// Which side the product's front is on, for wheel anchors.
     pub front_is: Option<&'static str>,
     /// Milliseconds per stage.
@@ -99,10 +103,10 @@ pub struct Detection {
     pub debug_images: Vec<(std::path::PathBuf, restyle_sdk::Image)>,
     /// Id of the template that was used.
     pub template: String,
-    /// Every template tried with its confidence, best first.
+    /// Every template tried with its fit, best first.
     pub ranking: Vec<(String, f64)>,
-    /// How far the chosen template's confidence is ahead of the next
-    /// one's (None with one template).
+    /// How far the chosen template's fit is ahead of the next one's (None
+    /// with one template).
     pub margin: Option<f64>,
     /// The host asked to stop: the rest is incomplete.
     pub cancelled: bool,
@@ -375,11 +379,8 @@ fn detect_pass(
         .zip(sides.par_iter())
         .map(|((t, p), &side)| result_of(&shared, t, p, side, &quiet, host, &Debug::new(None)))
         .collect();
-    let mut ranking: Vec<(usize, f64)> = found
-        .iter()
-        .enumerate()
-        .map(|(k, d)| (k, d.confidence))
-        .collect();
+    let mut ranking: Vec<(usize, f64)> =
+        found.iter().enumerate().map(|(k, d)| (k, d.fit)).collect();
     // Best first; ties keep the order the templates were given in.
     ranking.sort_by(|a, b| b.1.total_cmp(&a.1));
     let win = ranking[0].0;
@@ -858,9 +859,14 @@ fn conclude(
         AnchorFound::Wheels(p) => p.score.clamp(0.0, 1.0),
         AnchorFound::Box(_) => 1.0,
     };
+    // A template half of whose curves are not on the picture's edges has
+    // not found the product, however well its other half fits; which
+    // template fits best is a question of fit alone (counting curves
+    // would favour the template with fewer of them).
     let n_curves = template.curves.len().max(1) as f64;
     let found = (n_curves - missing.len() as f64) / n_curves;
-    out.confidence = (anchor_score * coverage).sqrt();
+    out.fit = (anchor_score * coverage).sqrt();
+    out.confidence = out.fit * found;
     out.evidence = vec![
         ("anchor", anchor_score),
         ("coverage", coverage),

@@ -164,7 +164,7 @@ pub fn descriptor() -> FilterDescriptor {
         ),
     )
     .param(
-        ParamSpec::float("min_confidence", "Minimum confidence", 0.35, 0.0, 1.0)
+        ParamSpec::float("min_confidence", "Minimum confidence", 0.25, 0.0, 1.0)
             .doc("below this overall confidence the product counts as not found"),
     )
     .param(
@@ -249,7 +249,7 @@ pub fn detect_document(
                 found
                     .ranking
                     .iter()
-                    .map(|(id, c)| json!({"id": id, "confidence": (c * 1000.0).round() / 1000.0}))
+                    .map(|(id, c)| json!({"id": id, "fit": (c * 1000.0).round() / 1000.0}))
                     .collect::<Vec<_>>()
             ),
         );
@@ -377,7 +377,7 @@ mod tests {
         let params = descriptor().resolve([]).unwrap();
         let doc = detect_document(Document::new(img), &params, &Host::detached()).unwrap();
         let ranking = doc.meta["template_ranking"].as_array().unwrap();
-        let c = |k: usize| ranking[k]["confidence"].as_f64().unwrap();
+        let c = |k: usize| ranking[k]["fit"].as_f64().unwrap();
         let margin = doc.meta["template_margin"].as_f64().unwrap();
         assert!(
             (margin - (c(0) - c(1))).abs() < 0.002,

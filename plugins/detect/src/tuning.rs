@@ -305,9 +305,12 @@ pub const MIN_WHEEL_RADIUS: f64 = 0.03;
 /// rocker's shadow runs 0.06–0.08 wheelbases below it. JOINT_MISS 0.03 /
 /// 0.015: seed 1 the same to the picture (rockers 153 of 230, all
 /// targets 117), seed 2 rockers 125 / 126 of 207, all targets 93 / 94;
-/// the real set the same. JOINT_COVERAGE: see docs/benchmarks.md, "Curves
-/// traced between their neighbours".
-pub const JOINT_COVERAGE: f64 = 0.5;
+/// the real set the same. JOINT_COVERAGE 0.5 / 0.3: rockers 153 / 156
+/// (seed 1), 125 / 130 (seed 2), belts 136 / 135 and 109 / 109, all
+/// targets 117 / 117 and 93 / 94, wheels the same in number, the real set
+/// the same (docs/benchmarks.md, "Curves traced between their
+/// neighbours").
+pub const JOINT_COVERAGE: f64 = 0.3;
 
 /// See [`JOINT_COVERAGE`].
 pub const JOINT_MISS: f64 = 0.03;
