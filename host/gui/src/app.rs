@@ -427,12 +427,7 @@ impl RestyleApp {
     }
 
     fn choose(&mut self, purpose: FilePurpose) {
-        let dir = self
-            .picture
-            .as_ref()
-            .and_then(|p| p.path.parent().map(Path::to_owned))
-            .or_else(|| std::env::current_dir().ok())
-            .unwrap_or_else(|| PathBuf::from("."));
+        let dir = start_dir(self.picture.as_ref().map(|p| p.path.as_path()));
         let stem = self
             .picture
             .as_ref()
@@ -1834,5 +1829,34 @@ impl eframe::App for RestyleApp {
 
     fn on_exit(&mut self) {
         self.save_settings();
+    }
+}
+
+/// Where a file dialog opens: the picture's folder, made absolute (a
+/// picture opened by a bare relative name, `restyle gui car.png`, has an
+/// empty parent, which the dialog could not list), else the working
+/// folder.
+fn start_dir(picture: Option<&Path>) -> PathBuf {
+    picture
+        .and_then(|p| std::path::absolute(p).ok())
+        .and_then(|p| p.parent().map(Path::to_owned))
+        .or_else(|| std::env::current_dir().ok())
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dialog_opens_in_a_folder_it_can_list() {
+        let cwd = std::env::current_dir().unwrap();
+        assert_eq!(start_dir(Some(Path::new("car.png"))), cwd);
+        assert_eq!(start_dir(Some(Path::new("a/car.png"))), cwd.join("a"));
+        assert_eq!(
+            start_dir(Some(Path::new("/x/car.png"))),
+            PathBuf::from("/x")
+        );
+        assert_eq!(start_dir(None), cwd);
     }
 }
