@@ -76,9 +76,9 @@ fn rejoin(
     traced: &mut [(usize, select::Traced)],
     total: &mut f64,
     covered: &mut f64,
-    scale: f64,
     frame: &Frame,
 ) {
+    let scale = frame.scale();
     let miss = crate::tuning::JOINT_MISS * scale;
     let dist = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
     // Where the found curves end, by key point (from the first traces).
@@ -264,7 +264,6 @@ pub(crate) fn place(
         &mut traced,
         &mut total,
         &mut covered,
-        scale,
         &frame,
     );
     Fit {

@@ -302,18 +302,14 @@ pub(crate) fn rubber_pair(rgb: &Rgbf, a: Circle, b: Circle) -> (Circle, Circle) 
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         eprintln!("rubber r {:.1} {ja:?}, r {:.1} {jb:?}", a.r, b.r);
     }
-    let ra = match (ja, jb) {
+    // One wheel's radius from its own reading and its partner's.
+    let grown = |own: Rubber, other: Rubber, r: f64, partner: f64| match (own, other) {
         (Rubber::Rim(Some(x)), Rubber::Rim(Some(_))) => x,
-        (Rubber::Rim(Some(x)), Rubber::NotRim) if one_size(x, b.r) => x,
-        (Rubber::Rim(None), Rubber::Rim(Some(y))) if one_size(a.r, b.r) => y,
-        _ => a.r,
+        (Rubber::Rim(Some(x)), Rubber::NotRim) if one_size(x, partner) => x,
+        (Rubber::Rim(None), Rubber::Rim(Some(y))) if one_size(r, partner) => y,
+        _ => r,
     };
-    let rb = match (jb, ja) {
-        (Rubber::Rim(Some(y)), Rubber::Rim(Some(_))) => y,
-        (Rubber::Rim(Some(y)), Rubber::NotRim) if one_size(y, a.r) => y,
-        (Rubber::Rim(None), Rubber::Rim(Some(x))) if one_size(a.r, b.r) => x,
-        _ => b.r,
-    };
+    let (ra, rb) = (grown(ja, jb, a.r, b.r), grown(jb, ja, b.r, a.r));
     (Circle { r: ra, ..a }, Circle { r: rb, ..b })
 }
 
