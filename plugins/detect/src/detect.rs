@@ -2,7 +2,8 @@
 //! normalise ([`raster`]), edges ([`edges`]), chains ([`chains`]), quadric
 //! pieces ([`quadric`]), the anchor (wheels: [`hough`] then
 //! [`crate::tyres`]; boxes: [`crate::silhouette`]), then per template the
-//! placement ([`crate::place`]: frame, height search, CPD, tracing) and
+//! placement ([`crate::place`]: frame, height search, CPD, tracing), the
+//! facing voted on by a kind's templates ([`crate::facing`]), and
 //! the result ([`fit`] and [`crate::assemble`]). Each stage is its own
 //! module; this one only strings them together. Tuned constants live in
 //! [`crate::tuning`].
@@ -21,6 +22,7 @@ use crate::assemble::{extreme_direction, outline, round3, snap_joints};
 use crate::chains::{self, Chain};
 use crate::debug::Debug;
 use crate::edges::{self, EdgeParams, Edges};
+use crate::facing::{Evidence, axle_vote, facing, top_vote};
 use crate::fit::{dist, fit_chain};
 use crate::frame::Frame;
 use crate::hough::{self, Circle};
@@ -361,18 +363,17 @@ fn detect_pass(
         .collect();
     // Templates of one kind vote on the facing together; another kind's
     // placements (a motorcycle's on a car) are no evidence of it.
-    let sides: Vec<Option<&'static str>> = templates
-        .iter()
-        .map(|t| {
-            let kin: Vec<&Prepared> = templates
-                .iter()
-                .zip(&prepared)
-                .filter(|(o, _)| o.kind == t.kind)
-                .filter_map(|(_, p)| p.as_ref().ok())
-                .collect();
-            facing(&kin)
-        })
+    let mut by_kind: BTreeMap<&str, Vec<Evidence>> = BTreeMap::new();
+    for (t, p) in templates.iter().zip(&prepared) {
+        let kin = by_kind.entry(t.kind.as_str()).or_default();
+        kin.extend(p.as_ref().ok().map(Prepared::evidence));
+    }
+    let by_kind: BTreeMap<&str, Option<&'static str>> = by_kind
+        .into_iter()
+        .map(|(kind, kin)| (kind, facing(&kin)))
         .collect();
+    let sides: Vec<Option<&'static str>> =
+        templates.iter().map(|t| by_kind[t.kind.as_str()]).collect();
     let found: Vec<Detection> = templates
         .par_iter()
         .zip(prepared.into_par_iter())
@@ -407,86 +408,6 @@ fn detect_pass(
     out.timings = clock.timings;
     out.debug_images = dbg.take_images();
     out
-}
-
-/// Which way the product faces, from the two placements of every wheeled
-/// template of one kind: the side whose placements cost less in sum
-/// ([`crate::place::Fit::facing_cost`]). Coverage alone hardly tells a
-/// car from its mirror image; the rigid fit before the non-rigid step
-/// does better, since bending a mirrored template onto the picture is
-/// what the chamfer distance measures — and templates of a kind that
-/// disagree on the shape (car and pickup) still vote on the facing.
-fn facing(prepared: &[&Prepared]) -> Option<&'static str> {
-    let mut sum = [(0.0, 0usize); 2];
-    for (side, cost) in prepared.iter().flat_map(|p| p.costs()) {
-        let k = usize::from(side == "right");
-        sum[k].0 += cost;
-        sum[k].1 += 1;
-    }
-    let [(l, nl), (r, nr)] = sum;
-    if nl == 0 || nr == 0 {
-        return None;
-    }
-    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
-        // One line per placement, for weighing facing cues offline.
-        for p in prepared {
-            for f in &p.fits {
-                eprintln!(
-                    "facing-trace {} {} chamfer {:.5} score {:.4} top {:?}",
-                    p.out.template, f.front_is, f.chamfer, f.score, p.top_vote
-                );
-            }
-        }
-        let votes: Vec<_> = prepared.iter().map(|p| p.top_vote).collect();
-        eprintln!(
-            "facing: cost left {l:.5} right {r:.5} (relative margin {:.3}), roof-top votes {votes:?}",
-            (l - r).abs() / (0.5 * (l + r))
-        );
-    }
-    // More than two axles: the front one stands alone under the cab,
-    // the others are bunched at the rear (a lorry's tandem, a coach's tag
-    // axle). That outranks the shape, which no template of a lorry holds.
-    let axles: Vec<&'static str> = prepared
-        .iter()
-        .filter_map(|p| match &p.anchor {
-            AnchorFound::Wheels(w) => axle_vote(w),
-            AnchorFound::Box(_) => None,
-        })
-        .collect();
-    if let Some(&first) = axles.first()
-        && axles.iter().all(|&v| v == first)
-    {
-        return Some(first);
-    }
-    // A near-tie (a symmetric cartoon, a bus) goes to the templates'
-    // roof-top cue, which is steadier there than the tie's sign.
-    if (l - r).abs() < crate::tuning::FACING_TIE * 0.5 * (l + r) {
-        let votes = prepared.iter().filter_map(|p| p.top_vote);
-        let left = votes.clone().filter(|&v| v == "left").count();
-        let right = votes.filter(|&v| v == "right").count();
-        if left != right {
-            return Some(if left > right { "left" } else { "right" });
-        }
-    }
-    Some(if l <= r { "left" } else { "right" })
-}
-
-/// The facing told by the axles between a pair's wheels: the end whose
-/// wheel is farther from its neighbour by more than
-/// [`crate::tuning::AXLE_GAP_RATIO`] is the front. None with two axles or
-/// even gaps.
-fn axle_vote(p: &hough::WheelPair) -> Option<&'static str> {
-    let xs: Vec<f64> = p.middle.iter().flatten().map(|c| c.cx).collect();
-    let (first, last) = (xs.first()?, xs.last()?);
-    let (left, right) = (first - p.left.cx, p.right.cx - last);
-    let k = crate::tuning::AXLE_GAP_RATIO;
-    if left > k * right {
-        Some("left")
-    } else if right > k * left {
-        Some("right")
-    } else {
-        None
-    }
 }
 
 /// Where a template anchors on this picture: its wheel pair among the
@@ -672,54 +593,43 @@ fn finish(
     })
 }
 
-/// The facing the template's highest key point calls for: a car's roof
-/// top lies behind the middle of the wheelbase (frame x 0.63 in the car
-/// template), so the placement that puts the picture's highest edges on
-/// the same side of the middle is the one. None when either sits within
-/// 0.02 of the middle. Only near-ties of the fit use it ([`facing`]).
-fn top_vote(template: &Template, fits: &[Fit], top: Option<[f64; 2]>) -> Option<&'static str> {
-    let template_top = template
-        .keypoints
-        .values()
-        .min_by(|a, b| a[1].total_cmp(&b[1]))
-        .map(|p| p[0])?;
-    let top = top?;
-    let agrees = |f: &Fit| {
-        let u = f.frame.u;
-        let o = f.frame.origin;
-        let fx = ((top[0] - o[0]) * u[0] + (top[1] - o[1]) * u[1]) / (u[0] * u[0] + u[1] * u[1]);
-        ((fx - 0.5).abs() > 0.02 && (template_top - 0.5).abs() > 0.02)
-            .then_some((fx > 0.5) == (template_top > 0.5))
-    };
-    match fits {
-        [a, b] => match (agrees(a)?, agrees(b)?) {
-            (true, false) => Some(a.front_is),
-            (false, true) => Some(b.front_is),
-            _ => None,
-        },
-        _ => None,
-    }
-}
-
 /// A template placed both ways on the picture, before the facing is
 /// chosen.
 struct Prepared {
     anchor: AnchorFound,
     index: PointIndex,
     fits: Vec<Fit>,
-    /// The facing by the highest edges ([`top_vote`]).
+    /// The facing by the highest edges ([`crate::facing::top_vote`]).
     top_vote: Option<&'static str>,
     out: Detection,
     clock: Clock,
 }
 
 impl Prepared {
-    /// What each facing's placement costs (wheel anchors).
-    fn costs(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
-        self.fits
-            .iter()
-            .filter(|f| !f.front_is.is_empty())
-            .map(|f| (f.front_is, f.facing_cost()))
+    /// What this template's placements say about the facing.
+    fn evidence(&self) -> Evidence {
+        if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+            // One line per placement, for weighing facing cues offline.
+            for f in &self.fits {
+                eprintln!(
+                    "facing-trace {} {} chamfer {:.5} score {:.4} top {:?}",
+                    self.out.template, f.front_is, f.chamfer, f.score, self.top_vote
+                );
+            }
+        }
+        Evidence {
+            costs: self
+                .fits
+                .iter()
+                .filter(|f| !f.front_is.is_empty())
+                .map(|f| (f.front_is, f.facing_cost()))
+                .collect(),
+            axles: match &self.anchor {
+                AnchorFound::Wheels(w) => axle_vote(w),
+                AnchorFound::Box(_) => None,
+            },
+            top: self.top_vote,
+        }
     }
 }
 
@@ -1913,20 +1823,6 @@ pub(crate) mod tests {
             assert_eq!(d.middle_wheels.len(), 1, "{axles:?}: {:?}", d.warnings);
             assert_eq!(d.front_is, Some(front), "{axles:?}");
         }
-        // Even gaps tell nothing: the rule stays out of it.
-        let p = |cx| Circle {
-            cx,
-            cy: 0.0,
-            r: 1.0,
-            score: 1.0,
-        };
-        let even = hough::WheelPair {
-            left: p(0.0),
-            right: p(10.0),
-            score: 1.0,
-            middle: [Some(p(4.8)), None],
-        };
-        assert_eq!(axle_vote(&even), None);
     }
 
     #[test]

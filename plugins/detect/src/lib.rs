@@ -21,7 +21,8 @@
 //!    use the object's silhouette box instead ([`detect`]).
 //! 5. [`register`]: the template placed by its anchor (for wheels, both
 //!    ways round, its part above the arches stretched to the image's
-//!    height first; the facing that fits better wins, [`place`]), then
+//!    height first, [`place`]; the facing is voted on by every template of
+//!    the kind, [`facing`]), then
 //!    moved onto the edge points by non-rigid CPD held at the anchor
 //!    points.
 //! 6. [`select`]: per template curve, the edge run inside its search band
@@ -39,6 +40,7 @@ pub mod chains;
 pub mod debug;
 pub mod detect;
 pub mod edges;
+pub mod facing;
 pub mod fit;
 pub mod frame;
 pub mod height;
