@@ -4,7 +4,7 @@
 //! [`crate::tyres`]; boxes: [`crate::silhouette`]), then per template the
 //! placement ([`crate::place`]: frame, height search, CPD, tracing), the
 //! facing voted on by a kind's templates ([`crate::facing`]), and
-//! the result ([`fit`] and [`crate::assemble`]). Each stage is its own
+//! the result ([`crate::fit`] and [`crate::assemble`]). Each stage is its own
 //! module; this one only strings them together. Tuned constants live in
 //! [`crate::tuning`].
 

@@ -7,7 +7,7 @@ use restyle_sdk::template::Orientation;
 /// Maps the template frame into working pixels: an affine map, after the
 /// part of the template above `pivot` (frame y grows downwards, so above
 /// is `y < pivot`) has been stretched in height by `height` and leaned by
-/// `lean` ([`stretch`]).
+/// `lean` ([`crate::height::stretch`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
     pub(crate) origin: [f64; 2],

@@ -18,7 +18,7 @@
 //!    chains.
 //! 4. [`hough`]: wheels by a gradient-directed circle Hough transform and
 //!    the car's priors (wheel-anchored templates); box-anchored templates
-//!    use the object's silhouette box instead ([`detect`]).
+//!    use the object's silhouette box instead ([`detect()`]).
 //! 5. [`register`]: the template placed by its anchor (for wheels, both
 //!    ways round, its part above the arches stretched to the image's
 //!    height first, [`place`]; the facing is voted on by every template of
@@ -30,10 +30,13 @@
 //!    offsets).
 //! 7. [`fit`]: least-squares cubic Bézier chains.
 //!
-//! [`detect`] strings the stages together — stages 1–4 once, 5–7 per
+//! [`mod@detect`] strings the stages together — stages 1–4 once, 5–7 per
 //! template, in parallel — and [`debug`] draws one image per stage;
 //! [`DetectPlugin`] is the exported plugin.
 
+// The stages' docs link to each other's crate-private helpers; they are
+// read with `cargo doc --document-private-items`.
+#![allow(rustdoc::private_intra_doc_links)]
 pub mod anchor;
 pub mod assemble;
 pub mod chains;

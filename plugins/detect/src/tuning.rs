@@ -55,7 +55,7 @@ pub const DARK: f32 = 0.3;
 pub const TEXTURE_PIECE: f64 = 0.1;
 
 /// Pieces of different chains whose ends are at most this far apart (px at
-/// the working width) may be linked into one ([`quadric::link`]).
+/// the working width) may be linked into one ([`crate::quadric::link`]).
 pub const LINK_GAP: f64 = 6.0;
 /// … if they continue each other's direction within this angle (radians,
 /// about 30°). On the evaluation set (docs/benchmarks.md) gaps of 4–10 px
@@ -72,7 +72,7 @@ pub const LINK_TURN: f64 = 0.5;
 pub const MIN_CURVE_COVERAGE: f64 = 0.2;
 
 /// How far (× the curve's chord) a found curve's end may move onto the key
-/// point it shares with other found curves ([`snap_joints`]), so ends
+/// point it shares with other found curves ([`crate::assemble::snap_joints`]), so ends
 /// fitted a few per cent of a line apart meet while a curve that ends
 /// somewhere else (a rocker stopping short of its arch) is not dragged.
 /// Chosen over the six car images of ../shared/data (`detect-eval`, a
@@ -92,7 +92,7 @@ pub const JOINT_SNAP: f64 = 0.05;
 pub(crate) const TYRE_RATIO: f64 = 1.1;
 
 /// Height of a wheel arch's top above the wheel centre, in tyre radii:
-/// the template below it is not stretched ([`stretch`]).
+/// the template below it is not stretched ([`crate::height::stretch`]).
 pub(crate) const ARCH_TOP: f64 = 1.25;
 
 /// Edge blur per enlargement factor for pictures smaller than the working
@@ -238,7 +238,7 @@ pub const TYRE_FLANK_SHARE: f64 = 0.5;
 pub const MAX_RISE: f64 = 2.0;
 
 /// Longest a vehicle is, in wheelbases (outer axles), on a plain
-/// background ([`crate::silhouette::standing`]).
+/// background (`silhouette`'s tests).
 pub const MAX_LENGTH: f64 = f64::INFINITY;
 
 /// The circle Hough's accumulator cell, as an angle (radians): a vote

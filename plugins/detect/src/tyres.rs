@@ -13,7 +13,7 @@ use crate::tuning::{
     TYRE_RATIO, TYRE_WEAKER,
 };
 
-/// Both wheels grown to their tyres ([`tyre_radii`]). A car's two tyres
+/// Both wheels grown to their tyres (`tyre_radii`, a test helper). A car's two tyres
 /// are one size (perspective changes that by a few per cent), so the pair
 /// is the largest candidate of each within [`TYRE_RATIO`] of the other;
 /// where no such pair exists, each wheel's own largest.
@@ -128,7 +128,7 @@ impl Profile {
         (1..=3).all(|k| v >= self.support(rho + k) && v >= self.support(rho.saturating_sub(k)))
     }
 
-    /// The candidates ([`tyre_radii`]).
+    /// The candidates (as `tyre_radii` lists them).
     fn candidates(&self, c: Circle) -> Vec<usize> {
         let (lo, hi) = (self.lo, self.hi);
         let best = (lo..hi).map(|r| self.support(r)).fold(0.0, f64::max);
