@@ -126,14 +126,19 @@ fn xy(v: &Value) -> Option<[f64; 2]> {
     Some([a.first()?.as_f64()?, a.get(1)?.as_f64()?])
 }
 
-/// Mean distance from points along the detected curve to the polyline.
+/// Mean distance from points along the detected curve to the polyline,
+/// the points spaced evenly by arc length (about 200 of them). Spaced by
+/// the chain's parameter instead, as before 2026-12-18, every Bézier
+/// segment weighed the same however short: a curve whose fit put two of
+/// its three segments on a short overrun past the truth's end scored as
+/// if two thirds of it lay there.
 fn line_distance(curve: &BezierChain, poly: &[[f64; 2]]) -> f64 {
-    let n = curve.segment_count() as f64;
-    let samples = 200;
-    (0..=samples)
-        .map(|k| to_run(curve.eval(k as f64 / samples as f64 * n), poly).1)
-        .sum::<f64>()
-        / (samples + 1) as f64
+    let length = curve.arc_length();
+    if length.is_nan() || length <= 0.0 {
+        return to_run(curve.start(), poly).1;
+    }
+    let samples = curve.sample_by_arc_step(length / 200.0);
+    samples.iter().map(|s| to_run(s.point, poly).1).sum::<f64>() / samples.len().max(1) as f64
 }
 
 fn median(mut v: Vec<f64>) -> Option<f64> {
@@ -493,5 +498,31 @@ fn synth_command(args: &[String]) {
             eprintln!("detect-eval synth: {e}");
             std::process::exit(1);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use restyle_sdk::Point;
+
+    #[test]
+    fn a_line_is_scored_along_its_length_not_per_segment() {
+        // Two segments: 100 px on the truth, then a 10 px hook 10 px off it.
+        let curve = BezierChain::new(vec![
+            Point::new(0.0, 0.0),
+            Point::new(33.0, 0.0),
+            Point::new(66.0, 0.0),
+            Point::new(100.0, 0.0),
+            Point::new(103.0, 3.0),
+            Point::new(107.0, 7.0),
+            Point::new(110.0, 10.0),
+        ])
+        .unwrap();
+        let truth = [[0.0, 0.0], [100.0, 0.0]];
+        let d = line_distance(&curve, &truth);
+        // By arc length the hook is a tenth of the curve, its distances
+        // up to 14 px: the mean is under 1 px. Per segment it was ~3.5 px.
+        assert!(d > 0.1 && d < 1.0, "{d}");
     }
 }

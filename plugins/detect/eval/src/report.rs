@@ -370,7 +370,41 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
                 r.name, r.confidence, r.curves
             );
         }
+        println!("{set}: {}", threshold_table(&of, threshold));
     }
+}
+
+/// Thresholds tried against this run's confidences: at each, the vehicles
+/// under it, whose curves it would drop (with how many of their lines met
+/// the targets, known only where the run's own threshold kept the curves;
+/// a vehicle with no wheels found has confidence 0), and the negatives it
+/// would let through: the figures `min_confidence` is chosen by.
+fn threshold_table(rows: &[&Row], threshold: f64) -> String {
+    let cells: Vec<String> = [0.15, 0.2, 0.22, 0.25, 0.3, 0.35, 0.4]
+        .iter()
+        .map(|&t| {
+            let dropped: Vec<&&Row> = rows
+                .iter()
+                .filter(|r| !r.negative() && r.eval != "robustness" && r.confidence < t)
+                .collect();
+            let lines: usize = dropped
+                .iter()
+                .map(|r| (0..3).filter(|&k| r.line_ok(k) == Some(true)).count())
+                .sum();
+            let taken = rows
+                .iter()
+                .filter(|r| r.negative() && r.confidence >= t)
+                .count();
+            format!(
+                "{t:.2}: {} vehicles under it ({lines} of their lines within the targets), {taken} negatives at or over it",
+                dropped.len()
+            )
+        })
+        .collect();
+    format!(
+        "thresholds against this run's confidences (lines counted where the run's own threshold {threshold:.2} kept the curves): {}",
+        cells.join("; ")
+    )
 }
 
 #[cfg(test)]
