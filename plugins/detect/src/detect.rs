@@ -22,7 +22,7 @@ use crate::assemble::{extreme_direction, outline, round3, snap_joints};
 use crate::chains::{self, Chain};
 use crate::debug::Debug;
 use crate::edges::{self, EdgeParams, Edges};
-use crate::facing::{Evidence, axle_vote, facing, top_vote};
+use crate::facing::{Evidence, axle_vote, facing, lamp_vote, top_vote};
 use crate::fit::{dist, fit_chain};
 use crate::frame::Frame;
 use crate::hough::{self, Circle};
@@ -583,11 +583,16 @@ fn finish(
         .collect();
     clock.lap("register + select");
     let top_vote = top_vote(template, &fits, top_edges(&index, &anchor));
+    let lamps = match &anchor {
+        AnchorFound::Wheels(p) => lamp_vote(&work.rgb, p),
+        _ => None,
+    };
     Ok(Prepared {
         anchor,
         index,
         fits,
         top_vote,
+        lamps,
         out,
         clock,
     })
@@ -601,6 +606,8 @@ struct Prepared {
     fits: Vec<Fit>,
     /// The facing by the highest edges ([`crate::facing::top_vote`]).
     top_vote: Option<&'static str>,
+    /// The facing by a red lamp ([`crate::facing::lamp_vote`]).
+    lamps: Option<&'static str>,
     out: Detection,
     clock: Clock,
 }
@@ -612,8 +619,8 @@ impl Prepared {
             // One line per placement, for weighing facing cues offline.
             for f in &self.fits {
                 eprintln!(
-                    "facing-trace {} {} chamfer {:.5} score {:.4} top {:?}",
-                    self.out.template, f.front_is, f.chamfer, f.score, self.top_vote
+                    "facing-trace {} {} chamfer {:.5} score {:.4} top {:?} lamps {:?}",
+                    self.out.template, f.front_is, f.chamfer, f.score, self.top_vote, self.lamps
                 );
             }
         }
@@ -628,6 +635,7 @@ impl Prepared {
                 AnchorFound::Wheels(w) => axle_vote(w),
                 AnchorFound::Box(_) => None,
             },
+            lamps: self.lamps,
             top: self.top_vote,
         }
     }

@@ -1,13 +1,17 @@
 //! Which way the product faces: the votes of the placements of every
 //! template of one kind, weighed in order — the axles when there are more
-//! than two ([`axle_vote`]), the shape's fit ([`crate::place::Fit::facing_cost`]),
-//! and, on a near-tie of the fit, the roof top's side ([`top_vote`]).
+//! than two ([`axle_vote`]), a red lamp at one end ([`lamp_vote`]), the
+//! shape's fit ([`crate::place::Fit::facing_cost`]), and, on a near-tie of
+//! the fit, the roof top's side ([`top_vote`]).
 
 use restyle_sdk::template::Template;
 
-use crate::hough::WheelPair;
+use crate::hough::{Circle, WheelPair};
 use crate::place::Fit;
-use crate::tuning::{AXLE_GAP_RATIO, FACING_TIE};
+use crate::raster::Rgbf;
+use crate::tuning::{
+    AXLE_GAP_RATIO, FACING_TIE, LAMP_FLOOR, LAMP_MIN, LAMP_PAINT, LAMP_RATIO, LAMP_RED,
+};
 
 /// What one template's two placements say about the facing.
 #[derive(Clone, Debug, Default)]
@@ -16,6 +20,8 @@ pub struct Evidence {
     pub costs: Vec<(&'static str, f64)>,
     /// The facing told by the axles between the wheel pair ([`axle_vote`]).
     pub axles: Option<&'static str>,
+    /// The facing told by a red lamp at one end ([`lamp_vote`]).
+    pub lamps: Option<&'static str>,
     /// The facing told by the highest edges ([`top_vote`]).
     pub top: Option<&'static str>,
 }
@@ -54,6 +60,15 @@ pub fn facing(evidence: &[Evidence]) -> Option<&'static str> {
     {
         return Some(first);
     }
+    // A red lamp at one end only is the rear's (lighting rules make rear
+    // lamps red); it outranks the shape, which a car's mirror image
+    // nearly matches.
+    let lamps: Vec<&'static str> = evidence.iter().filter_map(|e| e.lamps).collect();
+    if let Some(&first) = lamps.first()
+        && lamps.iter().all(|&v| v == first)
+    {
+        return Some(first);
+    }
     // A near-tie (a symmetric cartoon, a bus) goes to the templates'
     // roof-top cue, which is steadier there than the tie's sign.
     if (l - r).abs() < FACING_TIE * 0.5 * (l + r) {
@@ -77,6 +92,75 @@ pub fn axle_vote(p: &WheelPair) -> Option<&'static str> {
     if left > AXLE_GAP_RATIO * right {
         Some("left")
     } else if right > AXLE_GAP_RATIO * left {
+        Some("right")
+    } else {
+        None
+    }
+}
+
+/// Red pixels (of all, in the box `x0..x1` × `y0..y1`, clipped): red is a
+/// red channel at least [`LAMP_FLOOR`] and [`LAMP_RED`] of it above the
+/// other two.
+fn red_in(rgb: &Rgbf, x: [f64; 2], y: [f64; 2]) -> (usize, usize) {
+    let (w, h) = (rgb.width() as f64, rgb.height() as f64);
+    let clip = |v: f64, m: f64| v.clamp(0.0, m) as u32;
+    let (x0, x1) = (clip(x[0].min(x[1]), w), clip(x[0].max(x[1]), w));
+    let (y0, y1) = (clip(y[0].min(y[1]), h), clip(y[0].max(y[1]), h));
+    let mut red = 0;
+    for yy in y0..y1 {
+        for xx in x0..x1 {
+            let [r, g, b] = rgb.get_pixel(xx, yy).0;
+            if r >= LAMP_FLOOR && r - g.max(b) >= LAMP_RED * r {
+                red += 1;
+            }
+        }
+    }
+    (red, ((x1 - x0) * (y1 - y0)) as usize)
+}
+
+/// The facing told by a red lamp: the end of the body beyond one wheel
+/// (1.2 radii to 0.6 wheelbases out, 0.05 to 0.4 wheelbases above the
+/// axle: where tail lamps sit) with at least [`LAMP_MIN`] wheelbases² of
+/// red, [`LAMP_RATIO`] times the other end's, is the rear. None when the
+/// body between the wheels at that height is red too (at least
+/// [`LAMP_PAINT`] of the redder end's density: red paint, a fire engine),
+/// or neither end is red enough (a drawing, a bus without lamps drawn).
+pub fn lamp_vote(rgb: &Rgbf, p: &WheelPair) -> Option<&'static str> {
+    let wb = (p.right.cx - p.left.cx).hypot(p.right.cy - p.left.cy);
+    if wb <= 0.0 {
+        return None;
+    }
+    let band = |c: &Circle| [c.cy - 0.4 * wb, c.cy - 0.05 * wb];
+    let (l, la) = red_in(
+        rgb,
+        [p.left.cx - 0.6 * wb, p.left.cx - 1.2 * p.left.r],
+        band(&p.left),
+    );
+    let (r, ra) = red_in(
+        rgb,
+        [p.right.cx + 1.2 * p.right.r, p.right.cx + 0.6 * wb],
+        band(&p.right),
+    );
+    let mid_y = Circle {
+        cy: 0.5 * (p.left.cy + p.right.cy),
+        ..p.left
+    };
+    let (m, ma) = red_in(
+        rgb,
+        [p.left.cx + 1.2 * p.left.r, p.right.cx - 1.2 * p.right.r],
+        band(&mid_y),
+    );
+    let density = |n: usize, a: usize| if a == 0 { 0.0 } else { n as f64 / a as f64 };
+    let redder = density(l, la).max(density(r, ra));
+    if density(m, ma) >= LAMP_PAINT * redder {
+        return None;
+    }
+    let (l, r) = (l as f64 / (wb * wb), r as f64 / (wb * wb));
+    if l.max(r) < LAMP_MIN {
+        None
+    } else if r >= LAMP_RATIO * l {
+        Some("left")
+    } else if l >= LAMP_RATIO * r {
         Some("right")
     } else {
         None
@@ -153,6 +237,49 @@ mod tests {
         );
     }
 
+    /// A grey body on two wheels (wheelbase 400 px), `paint` between
+    /// them, `lamp` in a 40 × 30 px box at the right end.
+    fn body(paint: [f32; 3], lamp: [f32; 3]) -> Rgbf {
+        Rgbf::from_fn(1000, 400, |x, y| {
+            let lamp_box = (900..940).contains(&x) && (200..230).contains(&y);
+            if lamp_box {
+                image::Rgb(lamp)
+            } else if (100..950).contains(&x) && (150..300).contains(&y) {
+                image::Rgb(paint)
+            } else {
+                image::Rgb([0.9; 3])
+            }
+        })
+    }
+
+    fn wheels_under_body() -> WheelPair {
+        let w = |cx| Circle {
+            cx,
+            cy: 300.0,
+            r: 40.0,
+            score: 1.0,
+        };
+        WheelPair {
+            left: w(300.0),
+            right: w(700.0),
+            score: 1.0,
+            middle: [None, None],
+        }
+    }
+
+    #[test]
+    fn a_red_lamp_at_one_end_is_the_rear() {
+        let (grey, red) = ([0.5; 3], [0.7, 0.08, 0.08]);
+        let p = wheels_under_body();
+        assert_eq!(lamp_vote(&body(grey, red), &p), Some("left"));
+        // Lamp-less, or a lamp in red paint (a fire engine): no vote.
+        assert_eq!(lamp_vote(&body(grey, grey), &p), None);
+        assert_eq!(lamp_vote(&body(red, red), &p), None);
+        // Dark red in low light still reads as red; a white lamp does not.
+        assert_eq!(lamp_vote(&body(grey, [0.2, 0.02, 0.02]), &p), Some("left"));
+        assert_eq!(lamp_vote(&body(grey, [0.95, 0.95, 0.9]), &p), None);
+    }
+
     fn evidence(left: f64, right: f64) -> Evidence {
         Evidence {
             costs: vec![("left", left), ("right", right)],
@@ -182,6 +309,17 @@ mod tests {
             ..evidence(1.0, 2.0)
         };
         assert_eq!(facing(&[lorry, other]), Some("left"));
+        // A lamp outranks a clear fit, the axles outrank the lamp.
+        let lamp = Evidence {
+            lamps: Some("right"),
+            ..evidence(1.0, 2.0)
+        };
+        assert_eq!(facing(std::slice::from_ref(&lamp)), Some("right"));
+        let both = Evidence {
+            axles: Some("left"),
+            ..lamp
+        };
+        assert_eq!(facing(&[both]), Some("left"));
         // A near-tie goes to the roof top; a clear fit does not.
         let tie = Evidence {
             top: Some("right"),

@@ -358,3 +358,32 @@ pub const MIN_SIDE: u32 = 16;
 /// targets fell out of them (a weak ring round a tyre in foliage taken as
 /// a partner), at 0.25 one.
 pub const TYRE_FLOOR: f64 = 0.25;
+
+/// The red-lamp facing cue ([`crate::facing::lamp_vote`]): a pixel is red
+/// when its red channel is at least `LAMP_FLOOR` (of 1) and `LAMP_RED` of
+/// it above both other channels; an end votes with at least `LAMP_MIN`
+/// wheelbases² of red and `LAMP_RATIO` times the other end's, unless the
+/// body between the wheels is at least `LAMP_PAINT` as densely red.
+/// Chosen before any detection run, on the true wheels of seed 1 and the
+/// real set (a prototype over the pictures, the same regions): the cue
+/// votes on 133 of 285 vehicles, 132 of them right (the one wrong, a
+/// lorry with a red cab, is outvoted by its axles); on seed 2, held out,
+/// on 132 of 253, 129 right (a lorry, and a motorcycle and a bus with red
+/// background things barely over `LAMP_MIN`). Sensitivity on seed 1:
+/// LAMP_MIN 0.0003 / 0.0005 / 0.001 votes right 132 / 132 / 126;
+/// LAMP_RATIO 2 / 3 / 5: 133 / 132 / 131; LAMP_PAINT 0.3 / 0.5 / 0.8: 131
+/// / 132 / 132 right with 1 / 1 / 2 wrong (seed 2: 3 / 3 / 4 wrong).
+/// Without the paint rule 7 wrong: fire engines, red cabs, a red car.
+pub const LAMP_RED: f32 = 0.45;
+
+/// See [`LAMP_RED`].
+pub const LAMP_FLOOR: f32 = 40.0 / 255.0;
+
+/// See [`LAMP_RED`].
+pub const LAMP_MIN: f64 = 0.0005;
+
+/// See [`LAMP_RED`].
+pub const LAMP_RATIO: f64 = 3.0;
+
+/// See [`LAMP_RED`].
+pub const LAMP_PAINT: f64 = 0.5;
