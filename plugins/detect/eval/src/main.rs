@@ -158,8 +158,38 @@ fn fmt(v: Option<f64>) -> String {
     v.map_or("–".into(), |x| format!("{x:.2}"))
 }
 
+/// What `--help` prints.
+const HELP: &str = "\
+detect-eval: scores `detect` against ground truth (docs/benchmarks.md).
+
+usage: detect-eval DIR [DIR ...] [OPTIONS]
+       detect-eval synth DIR [--count N] [--seed S] [--max-width PX]
+
+Each DIR holds pictures and a ground_truth.json in the format of
+../shared/data/ground_truth.json; the report (Markdown, on stdout) gives
+each set side by side, by body kind and by condition.
+
+options:
+  --images             one row per picture
+  --only TEXT          only the pictures whose file name contains TEXT
+  --group NAME         only one body kind or condition (e.g. small, bus)
+  --template IDS|KIND  the templates to try (default: every car and motorcycle)
+  --perturb            also score scaled, noisy, re-toned and JPEG copies
+  --debug OUT          write each stage's picture under OUT/NAME/
+  --verbose            per picture: templates by confidence, key point errors,
+                       curve confidences
+  -h, --help           this text
+
+synth: draws N synthetic side views (default 300) from seed S (default 1)
+into DIR with exact ground truth; --max-width caps their width.
+";
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--help" || a == "-h") {
+        print!("{HELP}");
+        return;
+    }
     if args.first().map(String::as_str) == Some("synth") {
         synth_command(&args[1..]);
         return;

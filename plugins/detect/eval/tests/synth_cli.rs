@@ -75,3 +75,28 @@ fn a_small_synthetic_set_is_made_and_scored() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--help` answers on stdout with every option and succeeds; an unknown
+/// option fails with the usage on stderr.
+#[test]
+fn help_lists_the_options_and_an_unknown_one_fails() {
+    let exe = env!("CARGO_BIN_EXE_detect-eval");
+    let help = Command::new(exe).arg("--help").output().unwrap();
+    assert!(help.status.success());
+    let text = String::from_utf8_lossy(&help.stdout);
+    for option in [
+        "--images",
+        "--only",
+        "--group",
+        "--template",
+        "--perturb",
+        "--debug",
+        "--verbose",
+        "synth DIR",
+    ] {
+        assert!(text.contains(option), "{option} in\n{text}");
+    }
+    let bad = Command::new(exe).args(["dir", "--nope"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown option --nope"));
+}
