@@ -287,7 +287,12 @@ pub const NOISE_EDGE: f32 = 2.0;
 /// are taken at once. Kept at 0.3 until something tells those apart; the
 /// object's length over its wheelbase on a plain background did not (a
 /// trial on 2026-12-18: lorries measured up to 2.84, a castor box 3.37,
-/// and an outline drawing shows no silhouette at all).
+/// and an outline drawing shows no silhouette at all). Again on
+/// 2026-12-18 (after the lamp vote), with [`MIN_WHEEL_RADIUS`] and the
+/// Hough's smallest radius: 0.25 / 0.03 / 0.02 gains 3 and 2 pictures and
+/// takes 2 decoys of seed 2; 0.2 / 0.02 / 0.014 reaches 91 % and 90 %
+/// with 4 decoys more and the orchard photo lost (docs/benchmarks.md,
+/// "Looser framing priors").
 pub const MIN_WHEELBASE: f64 = 0.3;
 
 /// The smallest mean wheel radius of a pair, as a share of the picture's
