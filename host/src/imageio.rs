@@ -541,26 +541,23 @@ fn write_tiff(
         (ColorLayout::Gray, Pixels::U8(v)) => write!(ct::Gray8, v, false),
         // Gray with alpha is a valid TIFF, but `image`'s reader refuses it
         // (tiff 0.11 calls it "multiband"): written as RGBA, said in a note.
-        (ColorLayout::GrayAlpha, Pixels::U8(v)) => {
-            let rgba: Vec<u8> = v
-                .chunks_exact(2)
-                .flat_map(|p| [p[0], p[0], p[0], p[1]])
-                .collect();
-            write!(ct::RGB8, &rgba, true)
-        }
+        (ColorLayout::GrayAlpha, Pixels::U8(v)) => write!(ct::RGB8, &gray_alpha_as_rgba(v), true),
         (ColorLayout::Rgb, Pixels::U8(v)) => write!(ct::RGB8, v, false),
         (ColorLayout::Rgba, Pixels::U8(v)) => write!(ct::RGB8, v, true),
         (ColorLayout::Gray, Pixels::U16(v)) => write!(ct::Gray16, v, false),
         (ColorLayout::GrayAlpha, Pixels::U16(v)) => {
-            let rgba: Vec<u16> = v
-                .chunks_exact(2)
-                .flat_map(|p| [p[0], p[0], p[0], p[1]])
-                .collect();
-            write!(ct::RGB16, &rgba, true)
+            write!(ct::RGB16, &gray_alpha_as_rgba(v), true)
         }
         (ColorLayout::Rgb, Pixels::U16(v)) => write!(ct::RGB16, v, false),
         (ColorLayout::Rgba, Pixels::U16(v)) => write!(ct::RGB16, v, true),
     }
+}
+
+/// Gray-and-alpha samples as RGBA: the gray repeated in each colour.
+fn gray_alpha_as_rgba<T: Copy>(v: &[T]) -> Vec<T> {
+    v.chunks_exact(2)
+        .flat_map(|p| [p[0], p[0], p[0], p[1]])
+        .collect()
 }
 
 #[cfg(test)]
