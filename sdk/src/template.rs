@@ -64,6 +64,30 @@ pub struct Constraints {
     /// between its wheel arches, not on the ground shadow below.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub meet_neighbours: bool,
+    /// The curve lies at least this far below another one: traced closer
+    /// (a bus's tall side windows put their top edge in the belt line's
+    /// band), it is traced again lower down.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub below: Option<Below>,
+}
+
+/// A curve's least distance below another curve of the template
+/// ([`Constraints::below`]), in frame units along the frame's y axis,
+/// between the mean heights of the two traced curves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Below {
+    /// The label of the curve above.
+    pub curve: String,
+    /// The least distance below it.
+    pub gap: f64,
+    /// How far past `gap` the second trace looks.
+    #[serde(default = "default_reach")]
+    pub reach: f64,
+}
+
+fn default_reach() -> f64 {
+    0.25
 }
 
 fn default_true() -> bool {
@@ -84,6 +108,7 @@ impl Default for Constraints {
             orientation: Orientation::Any,
             search: default_search(),
             meet_neighbours: false,
+            below: None,
         }
     }
 }
@@ -270,6 +295,21 @@ impl Template {
                     "{at}.constraints.search: expected a positive number"
                 ));
             }
+            if let Some(b) = &c.constraints.below {
+                if b.curve == c.label || !self.curves.iter().any(|o| o.label == b.curve) {
+                    return Err(format!(
+                        "{at}.constraints.below.curve: expected the label of another curve of this template, got `{}`",
+                        b.curve
+                    ));
+                }
+                for (field, v) in [("gap", b.gap), ("reach", b.reach)] {
+                    if !(v > 0.0 && v.is_finite()) {
+                        return Err(format!(
+                            "{at}.constraints.below.{field}: expected a positive number, got {v}"
+                        ));
+                    }
+                }
+            }
         }
         Ok(())
     }
@@ -315,6 +355,40 @@ mod tests {
         let id = MINI.replace("com.acme.box", "Box");
         let e = Template::from_json(&id, "t.json").unwrap_err();
         assert!(e.contains("field `id`"), "{e}");
+
+        let below = |b: &str| {
+            MINI.replace(
+                r#""points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]}"#,
+                &format!(
+                    r#""points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]], "constraints": {{"below": {b}}}}}"#
+                ),
+            )
+        };
+        let e =
+            Template::from_json(&below(r#"{"curve": "top", "gap": 0.1}"#), "t.json").unwrap_err();
+        assert!(
+            e.contains("constraints.below.curve") && e.contains("`top`"),
+            "{e}"
+        );
+        let e =
+            Template::from_json(&below(r#"{"curve": "roof", "gap": 0.1}"#), "t.json").unwrap_err();
+        assert!(e.contains("constraints.below.curve"), "{e}");
+    }
+
+    /// `below` names another curve and a positive gap; `reach` defaults.
+    #[test]
+    fn a_curve_below_another_reads_with_its_gap() {
+        let two = MINI.replace(
+            r#""points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]}"#,
+            r#""points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]},
+               {"label": "low", "from": "a", "to": "b", "points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]],
+                "constraints": {"below": {"curve": "top", "gap": GAP}}}"#,
+        );
+        let t = Template::from_json(&two.replace("GAP", "0.08"), "t.json").unwrap();
+        let b = t.curves[1].constraints.below.as_ref().unwrap();
+        assert_eq!((b.curve.as_str(), b.gap, b.reach), ("top", 0.08, 0.25));
+        let e = Template::from_json(&two.replace("GAP", "0"), "t.json").unwrap_err();
+        assert!(e.contains("curves[1]") && e.contains("below.gap"), "{e}");
     }
 
     #[test]

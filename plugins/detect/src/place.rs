@@ -148,12 +148,7 @@ fn rejoin(
             redone.push((k, again));
         }
     }
-    for (k, again) in redone {
-        let t = &mut traced[k].1;
-        *total += again.points.len() as f64 - t.points.len() as f64;
-        *covered += again.points.len() as f64 * again.coverage - t.points.len() as f64 * t.coverage;
-        *t = again;
-    }
+    replace(traced, total, covered, redone);
 }
 
 /// Place the template by `frame`, register it, and trace every curve.
@@ -266,6 +261,14 @@ pub(crate) fn place(
         &mut covered,
         &frame,
     );
+    keep_below(
+        template,
+        index,
+        &mut traced,
+        &mut total,
+        &mut covered,
+        &frame,
+    );
     Fit {
         frame,
         deformation,
@@ -273,5 +276,151 @@ pub(crate) fn place(
         score: if total > 0.0 { covered / total } else { 0.0 },
         front_is: side,
         chamfer,
+    }
+}
+
+/// Curves that must lie some way below another ([`Constraints::below`]):
+/// one traced closer than its gap is traced again in the band from the gap
+/// to the gap plus its reach below the other, and that trace is kept where
+/// it is found. A bus's side windows are tall: the car template's belt,
+/// placed by the height stretch, takes their top edge.
+///
+/// [`Constraints::below`]: restyle_sdk::template::Constraints::below
+fn keep_below(
+    template: &Template,
+    index: &PointIndex,
+    traced: &mut [(usize, select::Traced)],
+    total: &mut f64,
+    covered: &mut f64,
+    frame: &Frame,
+) {
+    let scale = frame.scale();
+    let n = frame.v[0].hypot(frame.v[1]).max(1e-12);
+    let down = [frame.v[0] / n, frame.v[1] / n];
+    let depth = |pts: &[[f64; 2]]| {
+        pts.iter()
+            .map(|p| p[0] * down[0] + p[1] * down[1])
+            .sum::<f64>()
+            / pts.len().max(1) as f64
+    };
+    let mut redone = Vec::new();
+    for (k, (ci, t)) in traced.iter().enumerate() {
+        let c = &template.curves[*ci];
+        let Some(b) = &c.constraints.below else {
+            continue;
+        };
+        let Some((_, above)) = traced
+            .iter()
+            .find(|(a, _)| template.curves[*a].label == b.curve)
+        else {
+            continue;
+        };
+        if above.coverage < crate::tuning::MIN_CURVE_COVERAGE
+            || above.points.is_empty()
+            || t.points.len() < 2
+        {
+            continue;
+        }
+        let (top, here) = (depth(&above.points), depth(&t.points));
+        if here - top >= b.gap * scale {
+            continue;
+        }
+        let half = 0.5 * b.reach * scale;
+        let shift = top + b.gap * scale + half - here;
+        let poly: Vec<[f64; 2]> = t
+            .points
+            .iter()
+            .map(|p| [p[0] + shift * down[0], p[1] + shift * down[1]])
+            .collect();
+        let again = select::trace(index, &poly, half, frame.axis(c.constraints.orientation));
+        if again.coverage >= crate::tuning::MIN_CURVE_COVERAGE && again.points.len() >= 2 {
+            redone.push((k, again));
+        }
+    }
+    replace(traced, total, covered, redone);
+}
+
+/// Second traces in place of the first, the coverage totals kept.
+fn replace(
+    traced: &mut [(usize, select::Traced)],
+    total: &mut f64,
+    covered: &mut f64,
+    redone: Vec<(usize, select::Traced)>,
+) {
+    for (k, again) in redone {
+        let t = &mut traced[k].1;
+        *total += again.points.len() as f64 - t.points.len() as f64;
+        *covered += again.points.len() as f64 * again.coverage - t.points.len() as f64 * t.coverage;
+        *t = again;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A roof edge at y = 100, a window's top edge at y = 115 and its
+    /// bottom (the belt) at y = 180; wheelbase 400 px.
+    fn bus_edges() -> PointIndex {
+        let line = |y: f64| {
+            (0..400).map(move |x| EdgePoint {
+                pos: [x as f64 + 0.5, y],
+                tangent: [1.0, 0.0],
+            })
+        };
+        let points = line(100.0).chain(line(115.0)).chain(line(180.0)).collect();
+        PointIndex::new(points, 400.0, 300.0)
+    }
+
+    fn roof_and_belt() -> Template {
+        let curve = |label: &str, extra: &str| {
+            format!(
+                r#"{{"label": "{label}", "from": "a", "to": "b",
+                    "points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]],
+                    "constraints": {{"orientation": "horizontal"{extra}}}}}"#
+            )
+        };
+        let json = format!(
+            r#"{{"format": 1, "id": "com.acme.bus", "version": "1", "kind": "bus",
+                "anchor": {{"type": "box"}}, "keypoints": {{"a": [0, 0], "b": [1, 0]}},
+                "curves": [{}, {}]}}"#,
+            curve("roof_line", ""),
+            curve(
+                "belt_line",
+                r#", "below": {"curve": "roof_line", "gap": 0.08}"#
+            )
+        );
+        Template::from_json(&json, "bus.json").unwrap()
+    }
+
+    fn traced_at(y: f64) -> select::Traced {
+        select::Traced {
+            points: (0..100).map(|k| [20.0 + 3.6 * k as f64, y]).collect(),
+            coverage: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_belt_on_the_window_top_is_traced_again_below_the_gap() {
+        let (template, index) = (roof_and_belt(), bus_edges());
+        let frame = Frame::affine([0.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
+        let belt_y = |start: f64| {
+            let mut traced = vec![(0, traced_at(100.0)), (1, traced_at(start))];
+            let (mut total, mut covered) = (200.0, 200.0);
+            keep_below(
+                &template,
+                &index,
+                &mut traced,
+                &mut total,
+                &mut covered,
+                &frame,
+            );
+            let p = &traced[1].1.points;
+            p.iter().map(|q| q[1]).sum::<f64>() / p.len() as f64
+        };
+        // 15 px (0.04 wheelbases) under the roof: the window's top edge.
+        assert!((belt_y(115.0) - 180.0).abs() < 1.0, "{}", belt_y(115.0));
+        // Already 0.2 wheelbases under it: left alone.
+        assert!((belt_y(180.0) - 180.0).abs() < 1e-9);
     }
 }
