@@ -3,7 +3,7 @@
 //! curve; and what a placement costs when a product is told from its
 //! mirror image.
 
-use restyle_sdk::template::{Anchor, Template};
+use restyle_sdk::template::{Anchor, Orientation, Template};
 
 use crate::anchor::AnchorFound;
 use crate::frame::Frame;
@@ -74,8 +74,6 @@ fn rejoin(
     template: &Template,
     index: &PointIndex,
     traced: &mut [(usize, select::Traced)],
-    total: &mut f64,
-    covered: &mut f64,
     frame: &Frame,
 ) {
     let scale = frame.scale();
@@ -148,7 +146,7 @@ fn rejoin(
             redone.push((k, again));
         }
     }
-    replace(traced, total, covered, redone);
+    replace(traced, redone);
 }
 
 /// Place the template by `frame`, register it, and trace every curve.
@@ -239,7 +237,6 @@ pub(crate) fn place(
         }),
     );
     let mut traced = Vec::new();
-    let (mut total, mut covered) = (0.0, 0.0);
     for (ci, c) in template.curves.iter().enumerate() {
         let chain = c.chain();
         let poly: Vec<[f64; 2]> = chain
@@ -249,26 +246,16 @@ pub(crate) fn place(
             .collect();
         let band = c.constraints.search * scale;
         let t = select::trace(index, &poly, band, frame.axis(c.constraints.orientation));
-        total += t.points.len() as f64;
-        covered += t.points.len() as f64 * t.coverage;
         traced.push((ci, t));
     }
-    rejoin(
-        template,
-        index,
-        &mut traced,
-        &mut total,
-        &mut covered,
-        &frame,
-    );
-    keep_below(
-        template,
-        index,
-        &mut traced,
-        &mut total,
-        &mut covered,
-        &frame,
-    );
+    rejoin(template, index, &mut traced, &frame);
+    keep_below(template, index, &mut traced, &frame);
+    // The share of all stations backed by edges, over every curve.
+    let total: f64 = traced.iter().map(|(_, t)| t.points.len() as f64).sum();
+    let covered: f64 = traced
+        .iter()
+        .map(|(_, t)| t.points.len() as f64 * t.coverage)
+        .sum();
     Fit {
         frame,
         deformation,
@@ -290,13 +277,10 @@ fn keep_below(
     template: &Template,
     index: &PointIndex,
     traced: &mut [(usize, select::Traced)],
-    total: &mut f64,
-    covered: &mut f64,
     frame: &Frame,
 ) {
     let scale = frame.scale();
-    let n = frame.v[0].hypot(frame.v[1]).max(1e-12);
-    let down = [frame.v[0] / n, frame.v[1] / n];
+    let down = frame.axis(Orientation::Vertical).expect("a vertical axis");
     let depth = |pts: &[[f64; 2]]| {
         pts.iter()
             .map(|p| p[0] * down[0] + p[1] * down[1])
@@ -337,21 +321,13 @@ fn keep_below(
             redone.push((k, again));
         }
     }
-    replace(traced, total, covered, redone);
+    replace(traced, redone);
 }
 
-/// Second traces in place of the first, the coverage totals kept.
-fn replace(
-    traced: &mut [(usize, select::Traced)],
-    total: &mut f64,
-    covered: &mut f64,
-    redone: Vec<(usize, select::Traced)>,
-) {
+/// Second traces in place of the first.
+fn replace(traced: &mut [(usize, select::Traced)], redone: Vec<(usize, select::Traced)>) {
     for (k, again) in redone {
-        let t = &mut traced[k].1;
-        *total += again.points.len() as f64 - t.points.len() as f64;
-        *covered += again.points.len() as f64 * again.coverage - t.points.len() as f64 * t.coverage;
-        *t = again;
+        traced[k].1 = again;
     }
 }
 
@@ -406,15 +382,7 @@ mod tests {
         let frame = Frame::affine([0.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
         let belt_y = |start: f64| {
             let mut traced = vec![(0, traced_at(100.0)), (1, traced_at(start))];
-            let (mut total, mut covered) = (200.0, 200.0);
-            keep_below(
-                &template,
-                &index,
-                &mut traced,
-                &mut total,
-                &mut covered,
-                &frame,
-            );
+            keep_below(&template, &index, &mut traced, &frame);
             let p = &traced[1].1.points;
             p.iter().map(|q| q[1]).sum::<f64>() / p.len() as f64
         };
