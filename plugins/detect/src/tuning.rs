@@ -370,11 +370,12 @@ pub const TYRE_FLOOR: f64 = 0.25;
 /// wheelbases² of red and `LAMP_RATIO` times the other end's, unless the
 /// body between the wheels is at least `LAMP_PAINT` as densely red.
 /// Chosen before any detection run, on the true wheels of seed 1 and the
-/// real set (a prototype over the pictures, the same regions): the cue
-/// votes on 133 of 285 vehicles, 132 of them right (the one wrong, a
-/// lorry with a red cab, is outvoted by its axles); on seed 2, held out,
-/// on 132 of 253, 129 right (a lorry, and a motorcycle and a bus with red
-/// background things barely over `LAMP_MIN`). Sensitivity on seed 1:
+/// real set. `detect-eval` prints the vote on the true wheels per set
+/// ("the red-lamp vote on the true wheels"): on 133 of 285 vehicles, 132
+/// of them right (the one wrong, a lorry with a red cab, is outvoted by
+/// its axles); on seed 2, held out, on 130 of 253, 129 right. The
+/// sensitivity below is a prototype's (the same regions, on the pictures
+/// at their own size; not in the repo). Sensitivity on seed 1:
 /// LAMP_MIN 0.0003 / 0.0005 / 0.001 votes right 132 / 132 / 126;
 /// LAMP_RATIO 2 / 3 / 5: 133 / 132 / 131; LAMP_PAINT 0.3 / 0.5 / 0.8: 131
 /// / 132 / 132 right with 1 / 1 / 2 wrong (seed 2: 3 / 3 / 4 wrong).

@@ -341,6 +341,7 @@ fn main() {
                     eprintln!("detect-eval: {}: {e}", path.display());
                 }
             }
+            let lamp = report::lamp_on_truth(&img, truth);
             drop(img);
             stages.push(format!(
                 "{name}: {}",
@@ -361,7 +362,9 @@ fn main() {
                     joined(&found.curve_confidence, |(l, c)| format!("{l} {c:.2}"))
                 );
             }
-            rows.push(report::Row::new(&set, name, truth, &found, sc, ms, width));
+            let mut row = report::Row::new(&set, name, truth, &found, sc, ms, width);
+            row.lamp = lamp;
+            rows.push(row);
             cases.push((name.clone(), path, truth.clone()));
         }
     }

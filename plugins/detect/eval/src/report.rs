@@ -42,6 +42,37 @@ pub struct Row {
     pub evidence: Vec<(&'static str, f64)>,
     /// Middle axles found, and in the truth (`synth.other_wheels`).
     pub middle: (usize, usize),
+    /// The red-lamp facing vote on the true wheels, where it votes:
+    /// whether it names the truth's front (see [`lamp_on_truth`]).
+    pub lamp: Option<bool>,
+}
+
+/// The red-lamp facing cue ([`restyle_detect::facing::lamp_vote`]) on the
+/// picture at working size with the truth's outer wheels: `Some(right)`
+/// where it votes. This is how its constants are judged apart from the
+/// wheel search (`tuning::LAMP_RED`).
+pub fn lamp_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<bool> {
+    use restyle_detect::hough::{Circle, WheelPair};
+    let wheels = truth["wheels"].as_array()?;
+    let work = restyle_detect::raster::working(img);
+    let circle = |w: &Value| {
+        Some(Circle {
+            cx: w["cx"].as_f64()? / work.scale,
+            cy: w["cy"].as_f64()? / work.scale,
+            r: w["r_tire"].as_f64()? / work.scale,
+            score: 1.0,
+        })
+    };
+    let (a, b) = (circle(wheels.first()?)?, circle(wheels.get(1)?)?);
+    let (left, right) = if a.cx <= b.cx { (a, b) } else { (b, a) };
+    let pair = WheelPair {
+        left,
+        right,
+        score: 1.0,
+        middle: [None, None],
+    };
+    let vote = restyle_detect::facing::lamp_vote(&work.rgb, &pair)?;
+    Some(Some(vote) == truth["front_is"].as_str())
 }
 
 /// A set's name: the folder's, with `(synthetic, seed S)` when made by
@@ -119,6 +150,7 @@ impl Row {
                     .as_array()
                     .map_or(0, |v| v.len()),
             ),
+            lamp: None,
         }
     }
 
@@ -328,6 +360,13 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
             fmt(near.get(near.len() / 2).copied()),
             fmt(near.last().copied()),
             near.len()
+        );
+        let lamps: Vec<bool> = of.iter().filter_map(|r| r.lamp).collect();
+        println!(
+            "{set}: the red-lamp vote on the true wheels: votes on {} of {} vehicles, {} right",
+            lamps.len(),
+            of.iter().filter(|r| !r.negative()).count(),
+            lamps.iter().filter(|&&b| b).count()
         );
         let swapped: Vec<&str> = of
             .iter()

@@ -51,6 +51,16 @@ fn a_small_synthetic_set_is_made_and_scored() {
         report.contains("by body kind") && report.contains("by condition"),
         "{report}"
     );
+    // The red-lamp cue is judged on the true wheels of every vehicle.
+    let vehicles = names
+        .iter()
+        .filter(|n| gt[n.as_str()]["eval"] != "negative")
+        .count();
+    assert!(
+        report.contains("the red-lamp vote on the true wheels: votes on ")
+            && report.contains(&format!(" of {vehicles} vehicles, ")),
+        "{report}"
+    );
     // Every picture has its row, and every kind its line in the table.
     for n in &names {
         assert!(report.contains(n.as_str()), "row of {n}");
