@@ -44,6 +44,13 @@ pub enum Anchor {
         /// a picture a little off level).
         #[serde(default = "default_tilt")]
         tilt: f64,
+        /// Frame y (above the wheel centres, so negative) above which the
+        /// upper part — a car's glasshouse — may be stretched in height on
+        /// its own, 1 to 2.6 times the part below it: a van's tall
+        /// windows over a car-like body. Absent: one stretch for
+        /// everything above the arches.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        waist: Option<f64>,
     },
     /// The object's silhouette box maps to the unit square, y down.
     Box,
@@ -234,12 +241,20 @@ impl Template {
             radius,
             radius_range,
             tilt,
+            waist,
             ..
         } = &self.anchor
         {
             if !(tilt.is_finite() && (0.0..=0.5).contains(tilt)) {
                 return Err(format!(
                     "field `anchor.tilt`: expected a number from 0 to 0.5, got {tilt}"
+                ));
+            }
+            if let Some(w) = waist
+                && !(w.is_finite() && (-2.0..0.0).contains(w))
+            {
+                return Err(format!(
+                    "field `anchor.waist`: expected a frame y above the wheel centres, from -2 to 0 (exclusive), got {w}"
                 ));
             }
             for (field, k) in [("front", front), ("rear", rear)] {
@@ -436,6 +451,33 @@ mod tests {
         assert_eq!(tilt, 0.2);
         let e = Template::from_json(&wheels(r#", "tilt": 3"#), "steep.json").unwrap_err();
         assert!(e.contains("steep.json") && e.contains("anchor.tilt"), "{e}");
+    }
+
+    #[test]
+    fn a_waist_is_optional_and_lies_above_the_wheels() {
+        let wheels = |extra: &str| {
+            MINI.replace(
+                r#""anchor": {"type": "box"}"#,
+                &format!(
+                    r#""anchor": {{"type": "wheels", "front": "a", "rear": "b", "radius": 0.1, "radius_range": [0.05, 0.2]{extra}}}"#
+                ),
+            )
+        };
+        let waist = |t: &Template| match t.anchor {
+            Anchor::Wheels { waist, .. } => waist,
+            Anchor::Box => panic!("a wheel anchor"),
+        };
+        assert_eq!(
+            waist(&Template::from_json(&wheels(""), "a.json").unwrap()),
+            None
+        );
+        let van = Template::from_json(&wheels(r#", "waist": -0.3"#), "van.json").unwrap();
+        assert_eq!(waist(&van), Some(-0.3));
+        for bad in ["0.1", "0", "-5"] {
+            let e = Template::from_json(&wheels(&format!(r#", "waist": {bad}"#)), "low.json")
+                .unwrap_err();
+            assert!(e.contains("low.json") && e.contains("anchor.waist"), "{e}");
+        }
     }
 }
 
