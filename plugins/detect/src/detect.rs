@@ -1179,6 +1179,24 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_glasshouse_stretches_above_its_waist_only() {
+        let f = Frame {
+            pivot: -0.15,
+            height: 1.0,
+            waist: -0.3,
+            upper: 2.0,
+            ..Frame::affine([100.0, 500.0], [400.0, 0.0], [0.0, 400.0])
+        };
+        // Between the pivot and the waist (a belt at -0.26): as it was.
+        assert!(dist(f.apply([0.5, -0.26]), [300.0, 396.0]) < 1e-9);
+        // Above the waist: twice as far above it (a roof at -0.45 is
+        // 0.3 above the waist, not 0.15).
+        assert!(dist(f.apply([0.5, -0.45]), [300.0, 260.0]) < 1e-9);
+        assert_eq!(f.direction([0.5, -0.4], [0.0, -1.0]), [0.0, -800.0]);
+        assert_eq!(f.direction([0.5, -0.2], [0.0, -1.0]), [0.0, -400.0]);
+    }
+
+    #[test]
     fn a_tall_cabin_over_round_arches_is_found_at_its_height() {
         // A sketch's proportions: everything above the arches 1.6 times
         // the template's height (the cartoon sedan's cabin is about that),
@@ -1234,6 +1252,71 @@ pub(crate) mod tests {
         // The drawn roof is 137 px above where the unstretched template
         // puts it; within a few px means found at its height.
         assert!(mean < 6.0, "roof {mean:.1} px from the drawn one");
+    }
+
+    #[test]
+    fn a_vans_tall_glasshouse_is_found_with_its_roof_and_belt() {
+        // A van's proportions: the body up to the waist as the car
+        // template's, the glasshouse above it 2.2 times as tall. One
+        // stretch for both put the roof on the window sill or the belt
+        // on the roof; the glasshouse's own stretch finds both.
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let Anchor::Wheels {
+            radius,
+            waist: Some(waist),
+            ..
+        } = car.anchor
+        else {
+            panic!("a wheel-anchored template with a waist")
+        };
+        let van = Frame {
+            pivot: -ARCH_TOP * radius,
+            height: 1.0,
+            waist,
+            upper: 2.2,
+            ..Frame::affine([0.0; 2], [1.0, 0.0], [0.0, 1.0])
+        };
+        let lift = |p: [f64; 2]| van.lifted(p);
+        let d = detect(
+            &drawing_lifted(&car, lift),
+            &car,
+            &Options::default(),
+            &Host::detached(),
+        );
+        let (l, x0, y0) = DRAWN;
+        for label in ["roof_line", "belt_line"] {
+            let found = d
+                .curves
+                .iter()
+                .find(|c| c.id == label)
+                .unwrap_or_else(|| panic!("a {label}"));
+            let drawn: Vec<[f64; 2]> = car
+                .curves
+                .iter()
+                .find(|c| c.label == label)
+                .unwrap()
+                .chain()
+                .sample_by_arc_step(0.01)
+                .iter()
+                .map(|s| {
+                    let [x, y] = lift([s.point.x, s.point.y]);
+                    [x0 as f64 + x * l as f64, y0 as f64 + y * l as f64]
+                })
+                .collect();
+            let pts = found.source.sample_by_arc_step(5.0);
+            let mean = pts
+                .iter()
+                .map(|s| {
+                    let q = [s.point.x, s.point.y];
+                    drawn
+                        .iter()
+                        .map(|&p| dist(p, q))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .sum::<f64>()
+                / pts.len() as f64;
+            assert!(mean < 6.0, "{label} {mean:.1} px from the drawn one");
+        }
     }
 
     #[test]

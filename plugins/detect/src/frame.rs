@@ -7,7 +7,9 @@ use restyle_sdk::template::Orientation;
 /// Maps the template frame into working pixels: an affine map, after the
 /// part of the template above `pivot` (frame y grows downwards, so above
 /// is `y < pivot`) has been stretched in height by `height` and leaned by
-/// `lean` ([`crate::height::stretch`]).
+/// `lean` ([`crate::height::stretch`]); the part above `waist` (the
+/// glasshouse) is stretched by `upper` instead, so that a van's tall
+/// windows and a sports car's low ones sit on a body of their own height.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
     pub(crate) origin: [f64; 2],
@@ -16,6 +18,8 @@ pub struct Frame {
     pub(crate) pivot: f64,
     pub(crate) height: f64,
     pub(crate) lean: f64,
+    pub(crate) waist: f64,
+    pub(crate) upper: f64,
 }
 
 impl Frame {
@@ -28,16 +32,24 @@ impl Frame {
             pivot: 0.0,
             height: 1.0,
             lean: 0.0,
+            waist: f64::NEG_INFINITY,
+            upper: 1.0,
         }
     }
 
     /// Frame point after the stretch, still in frame units.
     pub(crate) fn lifted(&self, p: [f64; 2]) -> [f64; 2] {
         let up = p[1] - self.pivot;
-        if up < 0.0 {
+        if up >= 0.0 {
+            p
+        } else if p[1] >= self.waist {
             [p[0] + self.lean * up, self.pivot + self.height * up]
         } else {
-            p
+            let waist = self.pivot + self.height * (self.waist - self.pivot);
+            [
+                p[0] + self.lean * up,
+                waist + self.upper * (p[1] - self.waist),
+            ]
         }
     }
 
@@ -52,10 +64,12 @@ impl Frame {
 
     /// A direction `d` at frame point `p` → working pixels (not unit).
     pub(crate) fn direction(&self, p: [f64; 2], d: [f64; 2]) -> [f64; 2] {
-        let [dx, dy] = if p[1] < self.pivot {
+        let [dx, dy] = if p[1] >= self.pivot {
+            d
+        } else if p[1] >= self.waist {
             [d[0] + self.lean * d[1], self.height * d[1]]
         } else {
-            d
+            [d[0] + self.lean * d[1], self.upper * d[1]]
         };
         [
             dx * self.u[0] + dy * self.v[0],

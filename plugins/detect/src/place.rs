@@ -7,7 +7,7 @@ use restyle_sdk::template::{Anchor, Orientation, Template};
 
 use crate::anchor::AnchorFound;
 use crate::frame::Frame;
-use crate::height::stretch;
+use crate::height::{glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 use crate::tuning::ARCH_TOP;
@@ -171,13 +171,19 @@ pub(crate) fn place(
             dirs.push([d.x, d.y]);
         }
     }
-    if let (AnchorFound::Wheels(_), Anchor::Wheels { radius, .. }) = (anchor, &template.anchor) {
+    if let (AnchorFound::Wheels(_), Anchor::Wheels { radius, waist, .. }) =
+        (anchor, &template.anchor)
+    {
         // The wheels fix position, size and tilt; products still differ
         // in height and lean above their arches (a sketch's tall cabin, a
         // low sports car). Search those two by chamfer distance before the
-        // non-rigid step.
+        // non-rigid step; then the glasshouse's height on its own, where
+        // the template has one (a van's windows over a car's body).
         let pivot = -ARCH_TOP * radius;
         frame = stretch(frame, pivot, &samples, distances);
+        if let Some(waist) = *waist {
+            frame = glasshouse(frame, waist, &samples, distances);
+        }
     }
     let far = (0.05 * scale) as f32;
     let chamfer = (samples
