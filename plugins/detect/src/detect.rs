@@ -33,6 +33,7 @@ use crate::select::{DistanceMap, EdgePoint, PointIndex};
 use crate::silhouette::{rise_above, silhouette_box};
 pub use crate::tuning::{
     DARK, JOINT_SNAP, LINK_GAP, LINK_TURN, LOG_EPSILON, MIN_CURVE_COVERAGE, TEXTURE_PIECE,
+    TYRE_EDGE,
 };
 use crate::tyres::tyres_of;
 
@@ -542,9 +543,28 @@ fn finish(
     dbg.quadrics(&work.rgb, &merged);
     clock.lap("merge");
     let mut points = Vec::new();
+    // A tyre's outline belongs to the wheel the anchor already holds: to a
+    // template that draws nothing on it (a car's arches stand clear of
+    // their tyres) it is clutter, which pulled the arches down the
+    // tyres' flanks and the rocker with them ([`TYRE_EDGE`]).
+    let tyres: Vec<Circle> = match &anchor {
+        AnchorFound::Wheels(p) if !draws_on_tyres(template) => {
+            [Some(p.left), Some(p.right), p.middle[0], p.middle[1]]
+                .into_iter()
+                .flatten()
+                .collect()
+        }
+        _ => Vec::new(),
+    };
+    let edge = tyre_edge();
+    let on_tyre = |q: [f64; 2]| {
+        tyres
+            .iter()
+            .any(|c| (q[0] - c.cx).hypot(q[1] - c.cy) < edge * c.r)
+    };
     for piece in &merged {
         for (&pos, tangent) in piece.points.iter().zip(piece.tangents()) {
-            if anchor.above_ground(pos) {
+            if anchor.above_ground(pos) && !on_tyre(pos) {
                 points.push(EdgePoint { pos, tangent });
             }
         }
@@ -892,6 +912,42 @@ fn conclude(
 }
 
 /// Keep the pieces at least `min_length` long.
+/// [`TYRE_EDGE`], or `RESTYLE_DETECT_TYRE_EDGE` where set (sensitivity
+/// runs of `detect-eval`).
+fn tyre_edge() -> f64 {
+    std::env::var("RESTYLE_DETECT_TYRE_EDGE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(TYRE_EDGE)
+}
+
+/// Whether any of a wheeled template's curves comes within [`TYRE_EDGE`]
+/// of its typical tyre (a motorcycle's fork and swingarm start at the
+/// wheels; a car's arches stand clear of them).
+fn draws_on_tyres(t: &Template) -> bool {
+    let Anchor::Wheels {
+        front,
+        rear,
+        radius,
+        ..
+    } = &t.anchor
+    else {
+        return false;
+    };
+    let centres: Vec<[f64; 2]> = [front, rear]
+        .iter()
+        .filter_map(|k| t.keypoint(k).map(|p| [p.x, p.y]))
+        .collect();
+    let edge = tyre_edge() * radius;
+    t.curves.iter().any(|c| {
+        c.chain().sample_by_arc_step(0.005).iter().any(|s| {
+            centres
+                .iter()
+                .any(|o| (s.point.x - o[0]).hypot(s.point.y - o[1]) < edge)
+        })
+    })
+}
+
 fn drop_short(pieces: &mut Vec<Piece>, min_length: f64) {
     pieces.retain(|p| p.length() >= min_length);
 }
@@ -1317,6 +1373,44 @@ pub(crate) mod tests {
                 / pts.len() as f64;
             assert!(mean < 6.0, "{label} {mean:.1} px from the drawn one");
         }
+    }
+
+    #[test]
+    fn the_car_templates_draw_nothing_on_their_tyres_and_the_motorcycle_does() {
+        for (json, on) in [
+            (crate::BUILTIN_CAR, false),
+            (crate::BUILTIN_PICKUP, false),
+            (crate::BUILTIN_MOTORCYCLE, true),
+        ] {
+            let t = Template::from_json(json, "t.json").unwrap();
+            assert_eq!(draws_on_tyres(&t), on, "{}", t.id);
+        }
+    }
+
+    #[test]
+    fn a_tyre_is_not_taken_for_its_arch() {
+        // The car drawn without its wheel arches: the only edges where
+        // the arches should be are the tyres'. Those belong to the
+        // wheels; the arches are reported missing, not traced round
+        // the tyres (as on a lamp's round feet, whose "arches" raised
+        // the confidence of a decoy).
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let mut bare = car.clone();
+        bare.curves.retain(|c| !c.label.starts_with("wheel_arch"));
+        let d = detect(
+            &drawing_of(&bare),
+            &car,
+            &Options::default(),
+            &Host::detached(),
+        );
+        assert_eq!(d.wheels.len(), 2, "{:?}", d.warnings);
+        for arch in ["wheel_arch_front", "wheel_arch_rear"] {
+            assert!(
+                !d.curves.iter().any(|c| c.id == arch),
+                "{arch} found on the tyre"
+            );
+        }
+        assert!(d.curves.iter().any(|c| c.id == "roof_line"));
     }
 
     #[test]

@@ -176,6 +176,26 @@ pub const FACING_TIE: f64 = 0.02;
 /// at each.
 pub const BELOW_GROUND: f64 = 0.25;
 
+/// Edge points nearer a found wheel's centre than this many of its tyre
+/// radii are the tyre's outline (and what lies inside it): left out of
+/// registration, tracing and the chamfer distance for templates that
+/// draw nothing there (the car templates; not the motorcycle's, whose
+/// fork and swingarm start at the wheels). On tyres the car template's
+/// arches slid down the flanks during registration and dragged the
+/// rocker onto the ground shadow (SUVs and pickups, whose body sits
+/// above the axles), and on a decoy the arches were "found" on the
+/// tyres themselves. Over the real set and both synthetic seeds
+/// (2026-12-18, with the glasshouse stretch; `RESTYLE_DETECT_TYRE_EDGE`
+/// overrides it for such runs) at none / 1.0 / 1.05 / 1.1: pictures with
+/// every target met 127 / 136 / 140 / 141 of 279 (seed 1) and 114 / 124 /
+/// 122 / 122 of 253 (seed 2), rockers 159 / 181 / 177 / 172 and 137 / 150
+/// / 154 / 151; the real set's roofs 3 / 3 / 4 / 3 of 5 and key points
+/// 1.48 / 1.45 / 1.46 / 1.74 % L; negatives rejected 20 / 20 / 21 / 21
+/// of 21 (seed 1), 46 of 47 throughout. 1.05 keeps the real set's best
+/// figures and ties 1.1 on seed 1; a tyre's antialiased outline reaches
+/// past 1.0.
+pub const TYRE_EDGE: f64 = 1.05;
+
 /// A tyre candidate is dropped when a smaller one within this ratio of
 /// its radius has clearly more lower-half support (under [`TYRE_WEAKER`]
 /// of it): around a tyre on grass the profile ripples, and the largest
