@@ -421,16 +421,18 @@ mod tests {
         assert!(n >= 2);
     }
 
+    /// [`MINI`] with a wheel anchor, `extra` fields appended to it.
+    fn wheels(extra: &str) -> String {
+        MINI.replace(
+            r#""anchor": {"type": "box"}"#,
+            &format!(
+                r#""anchor": {{"type": "wheels", "front": "a", "rear": "b", "radius": 0.1, "radius_range": [0.05, 0.2]{extra}}}"#
+            ),
+        )
+    }
+
     #[test]
     fn a_wheel_anchor_defaults_to_overhangs_and_a_small_tilt() {
-        let wheels = |extra: &str| {
-            MINI.replace(
-                r#""anchor": {"type": "box"}"#,
-                &format!(
-                    r#""anchor": {{"type": "wheels", "front": "a", "rear": "b", "radius": 0.1, "radius_range": [0.05, 0.2]{extra}}}"#
-                ),
-            )
-        };
         let t = Template::from_json(&wheels(""), "car.json").unwrap();
         let Anchor::Wheels {
             overhangs, tilt, ..
@@ -455,14 +457,6 @@ mod tests {
 
     #[test]
     fn a_waist_is_optional_and_lies_above_the_wheels() {
-        let wheels = |extra: &str| {
-            MINI.replace(
-                r#""anchor": {"type": "box"}"#,
-                &format!(
-                    r#""anchor": {{"type": "wheels", "front": "a", "rear": "b", "radius": 0.1, "radius_range": [0.05, 0.2]{extra}}}"#
-                ),
-            )
-        };
         let waist = |t: &Template| match t.anchor {
             Anchor::Wheels { waist, .. } => waist,
             Anchor::Box => panic!("a wheel anchor"),

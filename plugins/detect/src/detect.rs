@@ -1234,6 +1234,41 @@ pub(crate) mod tests {
         assert_eq!(f.direction([0.5, 0.0], [0.0, -1.0]), [0.0, -400.0]);
     }
 
+    /// Mean distance (px) from a found curve to template curve `label`
+    /// as [`drawing_lifted`] drew it with `lift`.
+    fn px_from_drawn(
+        t: &Template,
+        label: &str,
+        found: &restyle_sdk::BezierChain,
+        lift: impl Fn([f64; 2]) -> [f64; 2],
+    ) -> f64 {
+        let (l, x0, y0) = DRAWN;
+        let drawn: Vec<[f64; 2]> = t
+            .curves
+            .iter()
+            .find(|c| c.label == label)
+            .unwrap()
+            .chain()
+            .sample_by_arc_step(0.01)
+            .iter()
+            .map(|s| {
+                let [x, y] = lift([s.point.x, s.point.y]);
+                [x0 as f64 + x * l as f64, y0 as f64 + y * l as f64]
+            })
+            .collect();
+        let pts = found.sample_by_arc_step(5.0);
+        pts.iter()
+            .map(|s| {
+                let q = [s.point.x, s.point.y];
+                drawn
+                    .iter()
+                    .map(|&p| dist(p, q))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum::<f64>()
+            / pts.len() as f64
+    }
+
     #[test]
     fn a_glasshouse_stretches_above_its_waist_only() {
         let f = Frame {
@@ -1279,32 +1314,7 @@ pub(crate) mod tests {
             .iter()
             .find(|c| c.id == "roof_line")
             .expect("a roof line");
-        let (l, x0, y0) = DRAWN;
-        let drawn: Vec<[f64; 2]> = car
-            .curves
-            .iter()
-            .find(|c| c.label == "roof_line")
-            .unwrap()
-            .chain()
-            .sample_by_arc_step(0.01)
-            .iter()
-            .map(|s| {
-                let [x, y] = tall([s.point.x, s.point.y]);
-                [x0 as f64 + x * l as f64, y0 as f64 + y * l as f64]
-            })
-            .collect();
-        let found = roof.source.sample_by_arc_step(5.0);
-        let mean = found
-            .iter()
-            .map(|s| {
-                let q = [s.point.x, s.point.y];
-                drawn
-                    .iter()
-                    .map(|&p| dist(p, q))
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .sum::<f64>()
-            / found.len() as f64;
+        let mean = px_from_drawn(&car, "roof_line", &roof.source, tall);
         // The drawn roof is 137 px above where the unstretched template
         // puts it; within a few px means found at its height.
         assert!(mean < 6.0, "roof {mean:.1} px from the drawn one");
@@ -1339,38 +1349,13 @@ pub(crate) mod tests {
             &Options::default(),
             &Host::detached(),
         );
-        let (l, x0, y0) = DRAWN;
         for label in ["roof_line", "belt_line"] {
             let found = d
                 .curves
                 .iter()
                 .find(|c| c.id == label)
                 .unwrap_or_else(|| panic!("a {label}"));
-            let drawn: Vec<[f64; 2]> = car
-                .curves
-                .iter()
-                .find(|c| c.label == label)
-                .unwrap()
-                .chain()
-                .sample_by_arc_step(0.01)
-                .iter()
-                .map(|s| {
-                    let [x, y] = lift([s.point.x, s.point.y]);
-                    [x0 as f64 + x * l as f64, y0 as f64 + y * l as f64]
-                })
-                .collect();
-            let pts = found.source.sample_by_arc_step(5.0);
-            let mean = pts
-                .iter()
-                .map(|s| {
-                    let q = [s.point.x, s.point.y];
-                    drawn
-                        .iter()
-                        .map(|&p| dist(p, q))
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .sum::<f64>()
-                / pts.len() as f64;
+            let mean = px_from_drawn(&car, label, &found.source, lift);
             assert!(mean < 6.0, "{label} {mean:.1} px from the drawn one");
         }
     }
