@@ -47,8 +47,9 @@ pub enum Anchor {
         /// Frame y (above the wheel centres, so negative) above which the
         /// upper part — a car's glasshouse — may be stretched in height on
         /// its own, 1 to 2.6 times the part below it: a van's tall
-        /// windows over a car-like body. Absent: one stretch for
-        /// everything above the arches.
+        /// windows over a car-like body. A waist lower than the arches'
+        /// tops (1.25 tyre radii above the centres) is taken there.
+        /// Absent: one stretch for everything above the arches.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         waist: Option<f64>,
     },

@@ -911,7 +911,6 @@ fn conclude(
     out
 }
 
-/// Keep the pieces at least `min_length` long.
 /// [`TYRE_EDGE`], or `RESTYLE_DETECT_TYRE_EDGE` where set (sensitivity
 /// runs of `detect-eval`).
 fn tyre_edge() -> f64 {
@@ -948,6 +947,7 @@ fn draws_on_tyres(t: &Template) -> bool {
     })
 }
 
+/// Keep the pieces at least `min_length` long.
 fn drop_short(pieces: &mut Vec<Piece>, min_length: f64) {
     pieces.retain(|p| p.length() >= min_length);
 }

@@ -8,8 +8,8 @@ use restyle_sdk::template::Orientation;
 /// part of the template above `pivot` (frame y grows downwards, so above
 /// is `y < pivot`) has been stretched in height by `height` and leaned by
 /// `lean` ([`crate::height::stretch`]); the part above `waist` (the
-/// glasshouse) is stretched by `upper` instead, so that a van's tall
-/// windows and a sports car's low ones sit on a body of their own height.
+/// glasshouse; at or above `pivot`) is stretched by `upper` instead, so
+/// that a van's tall windows sit on a body of a car's height.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
     pub(crate) origin: [f64; 2],

@@ -181,8 +181,10 @@ pub(crate) fn place(
         // the template has one (a van's windows over a car's body).
         let pivot = -ARCH_TOP * radius;
         frame = stretch(frame, pivot, &samples, distances);
+        // A waist below the arches' tops would tear the frame apart
+        // there: it is taken at the pivot at the lowest.
         if let Some(waist) = *waist {
-            frame = glasshouse(frame, waist, &samples, distances);
+            frame = glasshouse(frame, waist.min(pivot), &samples, distances);
         }
     }
     let far = (0.05 * scale) as f32;
