@@ -22,7 +22,7 @@ use crate::assemble::{extreme_direction, outline, round3, snap_joints};
 use crate::chains::{self, Chain};
 use crate::debug::Debug;
 use crate::edges::{self, EdgeParams, Edges};
-use crate::facing::{Evidence, axle_vote, facing, lamp_vote, top_vote};
+use crate::facing::{Evidence, axle_vote, facing, headlamp_vote, lamp_vote, top_vote};
 use crate::fit::{dist, fit_chain};
 use crate::frame::Frame;
 use crate::hough::{self, Circle};
@@ -603,8 +603,10 @@ fn finish(
         .collect();
     clock.lap("register + select");
     let top_vote = top_vote(template, &fits, top_edges(&index, &anchor));
+    // A red lamp says more than a pale one (which pale paint or a
+    // highlight can fake); the pale one speaks only when the red is silent.
     let lamps = match &anchor {
-        AnchorFound::Wheels(p) => lamp_vote(&work.rgb, p),
+        AnchorFound::Wheels(p) => lamp_vote(&work.rgb, p).or_else(|| headlamp_vote(&work.rgb, p)),
         _ => None,
     };
     Ok(Prepared {
@@ -626,7 +628,8 @@ struct Prepared {
     fits: Vec<Fit>,
     /// The facing by the highest edges ([`crate::facing::top_vote`]).
     top_vote: Option<&'static str>,
-    /// The facing by a red lamp ([`crate::facing::lamp_vote`]).
+    /// The facing by a red lamp ([`crate::facing::lamp_vote`]), or else
+    /// by a headlamp ([`crate::facing::headlamp_vote`]).
     lamps: Option<&'static str>,
     out: Detection,
     clock: Clock,

@@ -1,6 +1,7 @@
 //! Which way the product faces: the votes of the placements of every
 //! template of one kind, weighed in order — the axles when there are more
-//! than two ([`axle_vote`]), a red lamp at one end ([`lamp_vote`]), the
+//! than two ([`axle_vote`]), a red lamp at one end ([`lamp_vote`]) or
+//! else a headlamp at the other ([`headlamp_vote`]), the
 //! shape's fit ([`crate::place::Fit::facing_cost`]), and, on a near-tie of
 //! the fit, the roof top's side ([`top_vote`]).
 
@@ -10,7 +11,9 @@ use crate::hough::{Circle, WheelPair};
 use crate::place::Fit;
 use crate::raster::Rgbf;
 use crate::tuning::{
-    AXLE_GAP_RATIO, FACING_TIE, LAMP_FLOOR, LAMP_MIN, LAMP_PAINT, LAMP_RATIO, LAMP_RED,
+    AXLE_GAP_RATIO, FACING_TIE, HEADLAMP_BRIGHTER, HEADLAMP_GREY, HEADLAMP_MARGIN, HEADLAMP_NEAR,
+    HEADLAMP_SET, HEADLAMP_STEP, HEADLAMP_TYRE, LAMP_FLOOR, LAMP_MIN, LAMP_PAINT, LAMP_RATIO,
+    LAMP_RED,
 };
 
 /// What one template's two placements say about the facing.
@@ -20,7 +23,8 @@ pub struct Evidence {
     pub costs: Vec<(&'static str, f64)>,
     /// The facing told by the axles between the wheel pair ([`axle_vote`]).
     pub axles: Option<&'static str>,
-    /// The facing told by a red lamp at one end ([`lamp_vote`]).
+    /// The facing told by a red lamp at one end ([`lamp_vote`]), or else
+    /// by a headlamp at the other ([`headlamp_vote`]).
     pub lamps: Option<&'static str>,
     /// The facing told by the highest edges ([`top_vote`]).
     pub top: Option<&'static str>,
@@ -61,8 +65,8 @@ pub fn facing(evidence: &[Evidence]) -> Option<&'static str> {
         return Some(first);
     }
     // A red lamp at one end only is the rear's (lighting rules make rear
-    // lamps red); it outranks the shape, which a car's mirror image
-    // nearly matches.
+    // lamps red), a pale one the front's; they outrank the shape, which a
+    // car's mirror image nearly matches.
     let lamps: Vec<&'static str> = evidence.iter().filter_map(|e| e.lamps).collect();
     if let Some(&first) = lamps.first()
         && lamps.iter().all(|&v| v == first)
@@ -165,6 +169,206 @@ pub fn lamp_vote(rgb: &Rgbf, p: &WheelPair) -> Option<&'static str> {
     } else {
         None
     }
+}
+
+/// The facing told by a headlamp: a pale patch (every channel at least
+/// [`HEADLAMP_GREY`] of the brightest, and [`HEADLAMP_BRIGHTER`] times as
+/// bright as the body's paint between the wheels) enclosed by the body at
+/// one end, in the same boxes as [`lamp_vote`]'s, with at least
+/// [`LAMP_MIN`] wheelbases² of such patches and [`LAMP_RATIO`] times the
+/// other end's, is the front (headlamps are clear or white by the same
+/// lighting rules that make rear lamps red). A patch that touches its box's
+/// edge is not a lamp but the background beyond the body, the sky above
+/// it or a highlight running along it. None on pale paint (no patch is
+/// brighter than it), on a drawing, or when both ends show patches.
+pub fn headlamp_vote(rgb: &Rgbf, p: &WheelPair) -> Option<&'static str> {
+    let wb = (p.right.cx - p.left.cx).hypot(p.right.cy - p.left.cy);
+    if wb <= 0.0 {
+        return None;
+    }
+    let band = |c: &Circle| [c.cy - 0.4 * wb, c.cy - 0.05 * wb];
+    let mid_y = Circle {
+        cy: 0.5 * (p.left.cy + p.right.cy),
+        ..p.left
+    };
+    let paint = median_colour(
+        rgb,
+        [p.left.cx + 1.2 * p.left.r, p.right.cx - 1.2 * p.right.r],
+        band(&mid_y),
+    )?;
+    let margin = (HEADLAMP_MARGIN * wb).max(2.0) as usize;
+    let l = pale_enclosed(
+        rgb,
+        [p.left.cx - 0.6 * wb, p.left.cx],
+        band(&p.left),
+        &p.left,
+        paint,
+        margin,
+    );
+    let r = pale_enclosed(
+        rgb,
+        [p.right.cx, p.right.cx + 0.6 * wb],
+        band(&p.right),
+        &p.right,
+        paint,
+        margin,
+    );
+    let (l, r) = (l as f64 / (wb * wb), r as f64 / (wb * wb));
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        eprintln!("headlamp: paint {paint:?} left {l:.5} right {r:.5} wb {wb:.1}");
+    }
+    if l.max(r) < LAMP_MIN {
+        None
+    } else if l >= LAMP_RATIO * r {
+        Some("left")
+    } else if r >= LAMP_RATIO * l {
+        Some("right")
+    } else {
+        None
+    }
+}
+
+fn luma(p: [f32; 3]) -> f32 {
+    0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]
+}
+
+/// A box clipped to the picture: x0, x1, y0, y1 in pixels.
+fn clip_box(rgb: &Rgbf, x: [f64; 2], y: [f64; 2]) -> [u32; 4] {
+    let (w, h) = (rgb.width() as f64, rgb.height() as f64);
+    let clip = |v: f64, m: f64| v.clamp(0.0, m) as u32;
+    [
+        clip(x[0].min(x[1]), w),
+        clip(x[0].max(x[1]), w),
+        clip(y[0].min(y[1]), h),
+        clip(y[0].max(y[1]), h),
+    ]
+}
+
+/// The median colour in a box, channel by channel; None when the box is
+/// empty.
+fn median_colour(rgb: &Rgbf, x: [f64; 2], y: [f64; 2]) -> Option<[f32; 3]> {
+    let [x0, x1, y0, y1] = clip_box(rgb, x, y);
+    let px: Vec<[f32; 3]> = (y0..y1)
+        .flat_map(|yy| (x0..x1).map(move |xx| (xx, yy)))
+        .map(|(xx, yy)| rgb.get_pixel(xx, yy).0)
+        .collect();
+    if px.is_empty() {
+        return None;
+    }
+    let mut out = [0.0; 3];
+    for (c, o) in out.iter_mut().enumerate() {
+        let mut v: Vec<f32> = px.iter().map(|p| p[c]).collect();
+        let mid = v.len() / 2;
+        *o = *v.select_nth_unstable_by(mid, f32::total_cmp).1;
+    }
+    Some(out)
+}
+
+/// Pixels of pale patches set in the paint in a box (see
+/// [`headlamp_vote`]): 4-connected patches that do not touch the box's
+/// edge and whose rim is mostly the paint's colour.
+fn pale_enclosed(
+    rgb: &Rgbf,
+    x: [f64; 2],
+    y: [f64; 2],
+    wheel: &Circle,
+    paint: [f32; 3],
+    margin: usize,
+) -> usize {
+    let [x0, x1, y0, y1] = clip_box(rgb, x, y);
+    let (bw, bh) = ((x1 - x0) as usize, (y1 - y0) as usize);
+    if bw < 3 || bh < 3 {
+        return 0;
+    }
+    let paint_luma = luma(paint);
+    let colour = |k: usize| rgb.get_pixel(x0 + (k % bw) as u32, y0 + (k / bw) as u32).0;
+    // The wheel (its light rim) is masked out; a patch may touch the
+    // mask, but not the box's edge.
+    let tyre = HEADLAMP_TYRE * wheel.r;
+    let in_wheel = |k: usize| {
+        let px = f64::from(x0) + (k % bw) as f64 + 0.5;
+        let py = f64::from(y0) + (k / bw) as f64 + 0.5;
+        (px - wheel.cx).hypot(py - wheel.cy) < tyre
+    };
+    let pale: Vec<bool> = (0..bw * bh)
+        .map(|k| {
+            if in_wheel(k) {
+                return false;
+            }
+            let c = colour(k);
+            let (lo, hi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+            let l = luma(c);
+            hi > 0.0
+                && lo >= HEADLAMP_GREY * hi
+                && l >= HEADLAMP_BRIGHTER * paint_luma
+                && l >= paint_luma + HEADLAMP_STEP
+        })
+        .collect();
+    let near_paint = |k: usize| {
+        let c = colour(k);
+        (0..3).map(|i| (c[i] - paint[i]).abs()).sum::<f32>() <= HEADLAMP_NEAR
+    };
+    let mut seen = vec![false; bw * bh];
+    let mut total = 0;
+    let mut stack = Vec::new();
+    for start in 0..bw * bh {
+        if !pale[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let (mut n, mut touches) = (0, false);
+        let mut bb = [usize::MAX, usize::MAX, 0, 0];
+        while let Some(k) = stack.pop() {
+            n += 1;
+            let (i, j) = (k % bw, k / bw);
+            touches |= i == 0 || j == 0 || i == bw - 1 || j == bh - 1;
+            bb = [bb[0].min(i), bb[1].min(j), bb[2].max(i), bb[3].max(j)];
+            let mut visit = |q: usize| {
+                if pale[q] && !seen[q] {
+                    seen[q] = true;
+                    stack.push(q);
+                }
+            };
+            if i > 0 {
+                visit(k - 1);
+            }
+            if i + 1 < bw {
+                visit(k + 1);
+            }
+            if j > 0 {
+                visit(k - bw);
+            }
+            if j + 1 < bh {
+                visit(k + bw);
+            }
+        }
+        // The ring around the patch's box, a margin out (past the
+        // antialiased edge), outside the box and the wheel.
+        let m = margin;
+        let (ri0, rj0) = (bb[0].saturating_sub(m), bb[1].saturating_sub(m));
+        let (ri1, rj1) = ((bb[2] + m).min(bw - 1), (bb[3] + m).min(bh - 1));
+        let (mut ring, mut near) = (0usize, 0usize);
+        for j in rj0..=rj1 {
+            for i in ri0..=ri1 {
+                let inner = i + m / 2 >= bb[0]
+                    && i <= bb[2] + m / 2
+                    && j + m / 2 >= bb[1]
+                    && j <= bb[3] + m / 2;
+                let q = j * bw + i;
+                if inner || in_wheel(q) {
+                    continue;
+                }
+                ring += 1;
+                near += usize::from(near_paint(q));
+            }
+        }
+        let set_in_paint = near as f64 >= f64::from(HEADLAMP_SET) * ring.max(1) as f64;
+        if !touches && set_in_paint {
+            total += n;
+        }
+    }
+    total
 }
 
 /// The facing the template's highest key point calls for: a car's roof
@@ -278,6 +482,66 @@ mod tests {
         // Dark red in low light still reads as red; a white lamp does not.
         assert_eq!(lamp_vote(&body(grey, [0.2, 0.02, 0.02]), &p), Some("left"));
         assert_eq!(lamp_vote(&body(grey, [0.95, 0.95, 0.9]), &p), None);
+    }
+
+    /// A body of `paint` from x 100 to `end` over the wheels of
+    /// [`wheels_under_body`], on `ground` (also the sky), with a pale lamp
+    /// in a 30 × 20 px box at `lamp` when given.
+    fn headlamp_scene(paint: [f32; 3], end: u32, ground: [f32; 3], lamp: Option<[u32; 2]>) -> Rgbf {
+        Rgbf::from_fn(1000, 400, |x, y| {
+            let lit = lamp
+                .is_some_and(|[lx, ly]| (lx..lx + 30).contains(&x) && (ly..ly + 20).contains(&y));
+            if lit {
+                image::Rgb([0.95, 0.95, 0.88])
+            } else if (100..end).contains(&x) && (150..300).contains(&y) {
+                image::Rgb(paint)
+            } else {
+                image::Rgb(ground)
+            }
+        })
+    }
+
+    #[test]
+    fn a_pale_lamp_set_in_the_paint_at_one_end_is_the_front() {
+        let p = wheels_under_body();
+        let (grey, dark) = ([0.45, 0.3, 0.3], [0.1; 3]);
+        let lamp = Some([880, 200]);
+        assert_eq!(
+            headlamp_vote(&headlamp_scene(grey, 950, dark, lamp), &p),
+            Some("right")
+        );
+        let left = Some([120, 200]);
+        assert_eq!(
+            headlamp_vote(&headlamp_scene(grey, 950, dark, left), &p),
+            Some("left")
+        );
+        // No lamp; a lamp no paler than white paint.
+        assert_eq!(
+            headlamp_vote(&headlamp_scene(grey, 950, dark, None), &p),
+            None
+        );
+        assert_eq!(
+            headlamp_vote(&headlamp_scene([0.97; 3], 950, dark, lamp), &p),
+            None
+        );
+        // A pale background beyond a short body's end reaches the box's
+        // edge: it is not a lamp.
+        assert_eq!(
+            headlamp_vote(&headlamp_scene(grey, 900, [0.95; 3], None), &p),
+            None
+        );
+        // A pale patch in what is not the paint (sky between leaves).
+        let sky = Rgbf::from_fn(1000, 400, |x, y| {
+            let patch = (880..910).contains(&x) && (200..220).contains(&y);
+            if patch {
+                image::Rgb([0.9, 0.92, 0.95])
+            } else if (100..850).contains(&x) && (150..300).contains(&y) {
+                image::Rgb(grey)
+            } else {
+                image::Rgb([0.1, 0.4, 0.1])
+            }
+        });
+        assert_eq!(headlamp_vote(&sky, &p), None);
     }
 
     fn evidence(left: f64, right: f64) -> Evidence {

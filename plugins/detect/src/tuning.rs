@@ -413,3 +413,50 @@ pub const LAMP_RATIO: f64 = 3.0;
 
 /// See [`LAMP_RED`].
 pub const LAMP_PAINT: f64 = 0.5;
+
+/// The headlamp facing cue ([`crate::facing::headlamp_vote`], heard only
+/// where the red lamp is silent): a pixel is pale when its darkest channel
+/// is at least `HEADLAMP_GREY` of its brightest and its brightness at
+/// least `HEADLAMP_BRIGHTER` times and `HEADLAMP_STEP` above the paint's
+/// (the median colour between the wheels); a patch of them counts when at
+/// least `HEADLAMP_SET` of a ring `HEADLAMP_MARGIN` wheelbases around its
+/// box lies within `HEADLAMP_NEAR` (summed channels) of the paint, the
+/// wheel masked out to `HEADLAMP_TYRE` tyre radii. The end and the vote's
+/// amounts are the red lamp's ([`LAMP_MIN`], [`LAMP_RATIO`]). First values
+/// by reasoning (a clear lamp is near-white, set in paint); `HEADLAMP_SET`
+/// chosen among 0 / 0.1 / 0.3 / 0.5 on the cue's tally on the true wheels
+/// (`detect-eval DIRS --cues`) of seed 1, seed 2 and the real set together
+/// (2026-12-18), so seed 2 is not held out for it. Votes where the red
+/// lamp is silent, right of all, seed 1 / seed 2 / real (the whole vote in
+/// brackets):
+/// - shipped: 31/33 (97/100), 20/21 (86/87), 1/1;
+/// - SET 0 (no ring test): 41/44, 30/31, 1/1 — sky between leaves and a
+///   highlight counted; SET 0.2 / 0.4 / 0.5: 32/34, 22/23 / 28/30, 18/18 /
+///   25/27, 18/18, 0/0; MARGIN 0.005 / 0.02: 22/24, 15/15 / 35/37, 21/22;
+/// - GREY 0.7 / 0.9: 30/33, 19/20 / 7/8, 5/7 (a lamp of 235, 235, 210 is
+///   0.89 grey; at 0.9 only noise votes); BRIGHTER 1.2 / 1.6: 32/34, 22/23
+///   / 29/31, 19/20; STEP 0 / 0.1: 30/32, 19/20 / 26/27, 18/18; NEAR 0.15
+///   / 0.35: 27/28, 17/17 / 33/35, 25/26.
+///
+/// The wrong votes are a 93-px estate, a 218-px sports car in low light, a
+/// fire truck and a lorry in low light (whose axles outrank it). Detection
+/// runs: docs/benchmarks.md, "A headlamp at the front".
+pub const HEADLAMP_GREY: f32 = 0.8;
+
+/// See [`HEADLAMP_GREY`].
+pub const HEADLAMP_BRIGHTER: f32 = 1.4;
+
+/// See [`HEADLAMP_GREY`].
+pub const HEADLAMP_STEP: f32 = 0.05;
+
+/// See [`HEADLAMP_GREY`].
+pub const HEADLAMP_NEAR: f32 = 0.25;
+
+/// See [`HEADLAMP_GREY`].
+pub const HEADLAMP_SET: f32 = 0.3;
+
+/// See [`HEADLAMP_GREY`].
+pub const HEADLAMP_MARGIN: f64 = 0.01;
+
+/// See [`HEADLAMP_GREY`].
+pub const HEADLAMP_TYRE: f64 = 1.15;

@@ -175,6 +175,8 @@ options:
   --group NAME         only one body kind or condition (e.g. small, bus)
   --template IDS|KIND  the templates to try (default: every car and motorcycle)
   --perturb            also score scaled, noisy, re-toned and JPEG copies
+  --cues               no detection: only tally the facing cues (red lamp,
+                       headlamp) on the truth's wheels, about a minute
   --debug OUT          write each stage's picture under OUT/NAME/
   --verbose            per picture: templates by confidence, key point errors,
                        curve confidences
@@ -194,7 +196,7 @@ fn main() {
         synth_command(&args[1..]);
         return;
     }
-    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--only TEXT] [--group KIND|CONDITION]\n       detect-eval synth DIR [--count N] [--seed S] [--max-width PX]";
+    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--cues] [--only TEXT] [--group KIND|CONDITION]\n       detect-eval synth DIR [--count N] [--seed S] [--max-width PX]";
     let valued = ["--debug", "--template", "--only", "--group"];
     let mut dirs: Vec<PathBuf> = Vec::new();
     let mut k = 0;
@@ -205,7 +207,7 @@ fn main() {
             continue;
         }
         if a.starts_with("--") {
-            if !["--verbose", "--images", "--perturb"].contains(&a.as_str()) {
+            if !["--verbose", "--images", "--perturb", "--cues"].contains(&a.as_str()) {
                 eprintln!("detect-eval: unknown option {a}\n{usage}");
                 std::process::exit(2);
             }
@@ -227,6 +229,9 @@ fn main() {
     let debug = flag("--debug").map(PathBuf::from);
     let verbose = args.iter().any(|a| a == "--verbose");
     let perturbed = args.iter().any(|a| a == "--perturb");
+    // Only the facing cues on the true wheels, no detection (fast: for
+    // judging the cues' constants apart from the wheel search).
+    let cues_only = args.iter().any(|a| a == "--cues");
     // Only the images whose file name contains this (the summaries then
     // cover those alone).
     let only = flag("--only");
@@ -260,6 +265,7 @@ fn main() {
     let mut stages = Vec::new();
     // The images found, for `--perturb`.
     let mut cases: Vec<(String, PathBuf, Value)> = Vec::new();
+    let mut cue_tally: Vec<(String, String, [Option<bool>; 2])> = Vec::new();
     for dir in &dirs {
         let gt_path = dir.join("ground_truth.json");
         let gt: Value = match std::fs::read_to_string(&gt_path)
@@ -310,6 +316,11 @@ fn main() {
                     continue;
                 }
             };
+            if cues_only {
+                let votes = report::lamp_on_truth(&img, truth).unwrap_or([None, None]);
+                cue_tally.push((set.clone(), name.clone(), votes));
+                continue;
+            }
             let width = img.width() as f64;
             let mut opts = Options::default();
             if let Some(d) = &debug {
@@ -341,7 +352,7 @@ fn main() {
                     eprintln!("detect-eval: {}: {e}", path.display());
                 }
             }
-            let lamp = report::lamp_on_truth(&img, truth);
+            let [lamp, headlamp] = report::lamp_on_truth(&img, truth).unwrap_or([None, None]);
             drop(img);
             stages.push(format!(
                 "{name}: {}",
@@ -364,9 +375,14 @@ fn main() {
             }
             let mut row = report::Row::new(&set, name, truth, &found, sc, ms, width);
             row.lamp = lamp;
+            row.headlamp = headlamp;
             rows.push(row);
             cases.push((name.clone(), path, truth.clone()));
         }
+    }
+    if cues_only {
+        report::print_cues(&cue_tally);
+        return;
     }
     if let (Some(o), true) = (&only, cases.is_empty()) {
         eprintln!(

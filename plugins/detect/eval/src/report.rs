@@ -45,13 +45,15 @@ pub struct Row {
     /// The red-lamp facing vote on the true wheels, where it votes:
     /// whether it names the truth's front (see [`lamp_on_truth`]).
     pub lamp: Option<bool>,
+    /// The headlamp facing vote on the true wheels, likewise.
+    pub headlamp: Option<bool>,
 }
 
 /// The red-lamp facing cue ([`restyle_detect::facing::lamp_vote`]) on the
 /// picture at working size with the truth's outer wheels: `Some(right)`
 /// where it votes. This is how its constants are judged apart from the
 /// wheel search (`tuning::LAMP_RED`).
-pub fn lamp_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<bool> {
+pub fn lamp_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<[Option<bool>; 2]> {
     use restyle_detect::hough::{Circle, WheelPair};
     let wheels = truth["wheels"].as_array()?;
     let work = restyle_detect::raster::working(img);
@@ -71,8 +73,47 @@ pub fn lamp_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<bool> {
         score: 1.0,
         middle: [None, None],
     };
-    let vote = restyle_detect::facing::lamp_vote(&work.rgb, &pair)?;
-    Some(Some(vote) == truth["front_is"].as_str())
+    let front = truth["front_is"].as_str();
+    let right = |v: Option<&str>| v.map(|v| Some(v) == front);
+    Some([
+        right(restyle_detect::facing::lamp_vote(&work.rgb, &pair)),
+        right(restyle_detect::facing::headlamp_vote(&work.rgb, &pair)),
+    ])
+}
+
+/// The facing cues on the true wheels, per set: how often each votes and
+/// how often it is right, and where the headlamp votes without the red
+/// lamp (what it adds), with the pictures it gets wrong.
+pub fn print_cues(tally: &[(String, String, [Option<bool>; 2])]) {
+    let mut sets: Vec<&str> = tally.iter().map(|t| t.0.as_str()).collect();
+    sets.dedup();
+    for set in sets {
+        let of: Vec<_> = tally.iter().filter(|t| t.0 == set).collect();
+        let count = |f: &dyn Fn(&[Option<bool>; 2]) -> bool| of.iter().filter(|t| f(&t.2)).count();
+        println!(
+            "{set}: on the true wheels of {} pictures: red lamp votes {}, right {}; headlamp votes {}, right {}; headlamp alone {}, right {}; the two disagree {}",
+            of.len(),
+            count(&|v| v[0].is_some()),
+            count(&|v| v[0] == Some(true)),
+            count(&|v| v[1].is_some()),
+            count(&|v| v[1] == Some(true)),
+            count(&|v| v[0].is_none() && v[1].is_some()),
+            count(&|v| v[0].is_none() && v[1] == Some(true)),
+            count(&|v| v[0].is_some() && v[1].is_some() && v[0] != v[1]),
+        );
+        let wrong: Vec<&str> = of
+            .iter()
+            .filter(|t| t.2[1] == Some(false))
+            .map(|t| t.1.as_str())
+            .collect();
+        println!("{set}: headlamp wrong on: {}", wrong.join(", "));
+        let alone: Vec<&str> = of
+            .iter()
+            .filter(|t| t.2[0].is_none() && t.2[1] == Some(true))
+            .map(|t| t.1.as_str())
+            .collect();
+        println!("{set}: headlamp alone and right on: {}", alone.join(", "));
+    }
 }
 
 /// A set's name: the folder's, with `(synthetic, seed S)` when made by
@@ -151,6 +192,7 @@ impl Row {
                     .map_or(0, |v| v.len()),
             ),
             lamp: None,
+            headlamp: None,
         }
     }
 
@@ -367,6 +409,16 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
             lamps.len(),
             of.iter().filter(|r| !r.negative()).count(),
             lamps.iter().filter(|&&b| b).count()
+        );
+        let pale: Vec<bool> = of
+            .iter()
+            .filter(|r| r.lamp.is_none())
+            .filter_map(|r| r.headlamp)
+            .collect();
+        println!(
+            "{set}: the headlamp vote on the true wheels where the red lamp is silent: votes on {}, {} right",
+            pale.len(),
+            pale.iter().filter(|&&b| b).count()
         );
         let swapped: Vec<&str> = of
             .iter()
