@@ -32,7 +32,7 @@ use crate::raster;
 use crate::select::{DistanceMap, EdgePoint, PointIndex};
 use crate::silhouette::{rise_above, silhouette_box};
 pub use crate::tuning::{
-    DARK, JOINT_SNAP, LINK_GAP, LINK_TURN, LOG_EPSILON, MIN_CURVE_COVERAGE, TEXTURE_PIECE,
+    DARK, JOINT_SNAP, LINK_GAP, LINK_TURN, LOG_EPSILON, MIN_CURVE_COVERAGE, ON_TYRE, TEXTURE_PIECE,
     TYRE_EDGE,
 };
 use crate::tyres::tyres_of;
@@ -838,6 +838,40 @@ fn conclude(
         }
         _ => Vec::new(),
     };
+    // A key point on the template's tyre (a motorcycle's tips, which are
+    // its tyres' ends) goes to the same place on the found tyre, whose
+    // radius the template's fixed one only approximates.
+    let found_tyres: Vec<([f64; 2], Circle)> = match (&anchor, &template.anchor) {
+        (AnchorFound::Wheels(p), Anchor::Wheels { front, rear, .. }) => {
+            let (f, r) = if best.front_is == "left" {
+                (p.left, p.right)
+            } else {
+                (p.right, p.left)
+            };
+            [(front, f), (rear, r)]
+                .into_iter()
+                .filter_map(|(n, c)| Some((*template.keypoints.get(n)?, c)))
+                .collect()
+        }
+        _ => Vec::new(),
+    };
+    let on_tyre = |p: [f64; 2]| {
+        let Anchor::Wheels { radius, .. } = &template.anchor else {
+            return None;
+        };
+        found_tyres.iter().find_map(|(c, found)| {
+            ((dist(p, *c) / radius - 1.0).abs() <= ON_TYRE).then(|| {
+                let (a, b) = (best.frame.apply(*c), best.frame.apply(p));
+                let d = dist(a, b);
+                (d > 0.0).then(|| {
+                    [
+                        found.cx + (b[0] - a[0]) / d * found.r,
+                        found.cy + (b[1] - a[1]) / d * found.r,
+                    ]
+                })
+            })?
+        })
+    };
     let outlines: Vec<Vec<[f64; 2]>> = template.curves.iter().map(outline).collect();
     for (name, p) in &template.keypoints {
         let extreme = outlines.iter().enumerate().find_map(|(ci, c)| {
@@ -863,6 +897,9 @@ fn conclude(
                 v.iter().map(|p| p[1]).sum::<f64>() / v.len() as f64,
             ],
             (None, None, Some(e)) => to_input(e),
+            (None, None, None) if on_tyre(*p).is_some() => {
+                to_input(on_tyre(*p).expect("just checked"))
+            }
             (None, None, None) => {
                 let reg = best.deformation.apply(best.frame.apply(*p));
                 let snap = best
@@ -1743,6 +1780,30 @@ pub(crate) mod tests {
         );
         assert_eq!(d.template, car.id, "ranking {:?}", d.ranking);
         assert_eq!(d.wheels.len(), 2);
+    }
+
+    #[test]
+    fn a_motorcycles_tips_are_its_found_tyres_ends() {
+        // Drawn with tyres larger than the template's (0.25 against 0.21
+        // wheelbases): the tips, on the template's tyres, follow the found
+        // ones, not the template's radius.
+        let bike = motorcycle();
+        let mut big = bike.clone();
+        if let Anchor::Wheels { radius, .. } = &mut big.anchor {
+            *radius = 0.25;
+        }
+        let d = detect(&drawing_of(&big), &bike, &Options::default(), &Host::detached());
+        assert_eq!(d.wheels.len(), 2, "{:?}", d.warnings);
+        let (l, x0, y0) = DRAWN;
+        let (l, x0, y0) = (l as f64, x0 as f64, y0 as f64);
+        for (name, x) in [("front_tip", x0 - 0.25 * l), ("rear_tip", x0 + 1.25 * l)] {
+            let p = d.keypoints[name];
+            assert!(
+                dist(p, [x, y0]) < 0.012 * l,
+                "{name} at {p:?}, its tyre's end at {:?}",
+                [x, y0]
+            );
+        }
     }
 
     #[test]

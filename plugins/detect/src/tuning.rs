@@ -460,3 +460,12 @@ pub const HEADLAMP_MARGIN: f64 = 0.01;
 
 /// See [`HEADLAMP_GREY`].
 pub const HEADLAMP_TYRE: f64 = 1.15;
+
+/// How near (relative) a template's key point must lie to its tyre's
+/// outline, at the template's tyre radius, to be placed on the found tyre
+/// instead (`detect::conclude`): the motorcycle template's tips are its
+/// tyres' ends, and its fork and swingarm start on them. Not tuned: a
+/// tolerance for a template author's rounding (the motorcycle's points
+/// lie within 0.6 % of it; the car templates' nearest, the arch tops and
+/// rocker ends, 14 % and more outside).
+pub const ON_TYRE: f64 = 0.03;
