@@ -45,14 +45,16 @@ pub(crate) fn snap_joints(
     }
 }
 
-/// The frame's length axis (±u) when key point `p` is the extreme of
-/// template curve `c` along it, at a bulge rather than an end: a bumper tip
-/// is the frontmost point of the front profile. Snapping to the nearest
-/// found point corrects a registered key point across its curve but not
-/// along it; at such a tip the error is along. (Extremes across the length
-/// — a roof top, an arch top — were tried too and measured worse than
-/// snapping: flat roofs and wiggly traced arches move their extreme.)
-/// `pts` is the curve's [`outline`].
+/// The frame direction (±u along the length, or −v up) in which key
+/// point `p` is the extreme of template curve `c`, at a bulge rather than
+/// an end: a bumper tip is the frontmost point of the front profile, a
+/// roof top or an arch top the highest of its curve. Snapping to the
+/// nearest found point corrects a registered key point across its curve
+/// but not along it; at such a point the error is along. (Upward extremes
+/// on the traced stations measured worse than snapping on the real set,
+/// wiggly traced arches moving their top; on the fitted Béziers they
+/// measure better on every set: docs/benchmarks.md, "Tops on the fitted
+/// curves".) `pts` is the curve's [`outline`].
 pub(crate) fn extreme_direction(pts: &[[f64; 2]], p: [f64; 2]) -> Option<[f64; 2]> {
     let (first, last) = (*pts.first()?, *pts.last()?);
     if pts
@@ -63,15 +65,17 @@ pub(crate) fn extreme_direction(pts: &[[f64; 2]], p: [f64; 2]) -> Option<[f64; 2
     {
         return None;
     }
-    [[1.0, 0.0], [-1.0, 0.0]].into_iter().find(|d: &[f64; 2]| {
-        let along = |q: [f64; 2]| q[0] * d[0] + q[1] * d[1];
-        let top = pts
-            .iter()
-            .map(|&q| along(q))
-            .fold(f64::NEG_INFINITY, f64::max);
-        // At the extreme, and the extreme a bulge, not an end.
-        along(p) >= top - 0.005 && along(first) < top - 0.01 && along(last) < top - 0.01
-    })
+    [[1.0, 0.0], [-1.0, 0.0], [0.0, -1.0]]
+        .into_iter()
+        .find(|d: &[f64; 2]| {
+            let along = |q: [f64; 2]| q[0] * d[0] + q[1] * d[1];
+            let top = pts
+                .iter()
+                .map(|&q| along(q))
+                .fold(f64::NEG_INFINITY, f64::max);
+            // At the extreme, and the extreme a bulge, not an end.
+            along(p) >= top - 0.005 && along(first) < top - 0.01 && along(last) < top - 0.01
+        })
 }
 
 /// A template curve as points 0.002 (of the wheelbase) apart, template

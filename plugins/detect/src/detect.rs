@@ -748,10 +748,19 @@ fn conclude(
     let mut total_len = 0.0;
     let mut covered_len = 0.0;
     let mut missing: Vec<&str> = Vec::new();
+    let mut fitted: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     for (ci, tr) in &best.traced {
         let tc = &template.curves[*ci];
         let pts: Vec<[f64; 2]> = tr.points.iter().map(|&p| to_input(p)).collect();
         let chain = fit_chain(&pts, 1.5 * s, 4);
+        fitted.insert(
+            *ci,
+            chain
+                .sample_by_arc_step(0.5 * s)
+                .iter()
+                .map(|q| [q.point.x / s, q.point.y / s])
+                .collect::<Vec<[f64; 2]>>(),
+        );
         let len = tr.points.len() as f64;
         total_len += len;
         covered_len += len * tr.coverage;
@@ -876,10 +885,13 @@ fn conclude(
     for (name, p) in &template.keypoints {
         let extreme = outlines.iter().enumerate().find_map(|(ci, c)| {
             let d = extreme_direction(c, *p)?;
-            let t = found_curve(ci)?;
+            found_curve(ci)?;
             let (u, v) = (best.frame.u, best.frame.v);
+            // On the fitted Béziers, not the traced stations: a traced
+            // arch's wiggles would move its top.
             let di = [d[0] * u[0] + d[1] * v[0], d[0] * u[1] + d[1] * v[1]];
-            t.points
+            fitted
+                .get(&ci)?
                 .iter()
                 .max_by(|a, b| {
                     (a[0] * di[0] + a[1] * di[1]).total_cmp(&(b[0] * di[0] + b[1] * di[1]))
@@ -1401,6 +1413,55 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_roof_top_is_the_found_roofs_highest_point() {
+        // The roof's crown drawn forward of the template's (its handles
+        // moved), so the highest point is not where the template has it.
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let moved = [
+            ([0.55, -0.48], [0.55, -0.54]),
+            ([0.72, -0.48], [0.72, -0.45]),
+        ];
+        let lift = |p: [f64; 2]| {
+            moved
+                .iter()
+                .find(|(from, _)| dist(*from, p) < 1e-9)
+                .map_or(p, |(_, to)| *to)
+        };
+        let d = detect(
+            &drawing_lifted(&car, lift),
+            &car,
+            &Options::default(),
+            &Host::detached(),
+        );
+        // The drawn roof's highest point.
+        let roof = car.curves.iter().find(|c| c.label == "roof_line").unwrap();
+        let pts: Vec<[f64; 2]> = roof.points.iter().map(|p| lift(*p)).collect();
+        let top = (0..=1000)
+            .map(|k| {
+                let t = k as f64 / 1000.0;
+                let w = [
+                    (1.0 - t).powi(3),
+                    3.0 * t * (1.0 - t).powi(2),
+                    3.0 * t * t * (1.0 - t),
+                    t.powi(3),
+                ];
+                [0, 1].map(|i| (0..4).map(|j| w[j] * pts[j][i]).sum::<f64>())
+            })
+            .min_by(|a, b| a[1].total_cmp(&b[1]))
+            .unwrap();
+        let (l, x0, y0) = DRAWN;
+        let (l, x0, y0) = (l as f64, x0 as f64, y0 as f64);
+        let drawn = [x0 + top[0] * l, y0 + top[1] * l];
+        let found = d.keypoints["roof_top"];
+        // The template's top lies 0.63 along; the drawn one near 0.5.
+        assert!(top[0] < 0.57, "{top:?}");
+        assert!(
+            dist(found, drawn) < 0.02 * l,
+            "roof top at {found:?}, the drawn roof's highest point at {drawn:?}"
+        );
+    }
+
+    #[test]
     fn the_car_templates_draw_nothing_on_their_tyres_and_the_motorcycle_does() {
         for (json, on) in [
             (crate::BUILTIN_CAR, false),
@@ -1439,7 +1500,7 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn bumper_tips_are_the_profiles_extremes_along_the_length() {
+    fn bumper_tips_and_tops_are_their_curves_extremes() {
         let t = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
         let dir = |k: &str| {
             let p = t.keypoint(k).unwrap();
@@ -1449,8 +1510,12 @@ pub(crate) mod tests {
         };
         assert_eq!(dir("front_tip"), Some([-1.0, 0.0]));
         assert_eq!(dir("rear_tip"), Some([1.0, 0.0]));
-        // Curve ends, and extremes across the length, are placed otherwise.
-        for k in ["hood_front", "roof_top", "arch_top_front", "belt_front"] {
+        // A roof's and an arch's tops are their highest points.
+        for k in ["roof_top", "arch_top_front", "arch_top_rear"] {
+            assert_eq!(dir(k), Some([0.0, -1.0]), "{k}");
+        }
+        // Curve ends are placed otherwise.
+        for k in ["hood_front", "belt_front", "roof_front"] {
             assert_eq!(dir(k), None, "{k}");
         }
     }
@@ -1792,7 +1857,12 @@ pub(crate) mod tests {
         if let Anchor::Wheels { radius, .. } = &mut big.anchor {
             *radius = 0.25;
         }
-        let d = detect(&drawing_of(&big), &bike, &Options::default(), &Host::detached());
+        let d = detect(
+            &drawing_of(&big),
+            &bike,
+            &Options::default(),
+            &Host::detached(),
+        );
         assert_eq!(d.wheels.len(), 2, "{:?}", d.warnings);
         let (l, x0, y0) = DRAWN;
         let (l, x0, y0) = (l as f64, x0 as f64, y0 as f64);

@@ -89,6 +89,12 @@ fn score(
             let e = dist(t, back(*d)) / length * 100.0;
             ke.push(e);
             detail.push(format!("{k} {e:.1}"));
+            if std::env::var_os("RESTYLE_EVAL_KP_XY").is_some() {
+                let d = back(*d);
+                let ax = (d[0] - t[0]) / length * 100.0;
+                let ay = (d[1] - t[1]) / length * 100.0;
+                eprintln!("KPXY\t{k}\t{ax:.2}\t{ay:.2}");
+            }
         }
     }
     let lines = LINES.map(|label| {
@@ -181,6 +187,9 @@ options:
   --verbose            per picture: templates by confidence, key point errors,
                        curve confidences
   -h, --help           this text
+
+With RESTYLE_EVAL_KP_XY=1 set, each key point's signed x and y error (% of
+length) goes to stderr as a tab-separated KPXY line, for tallies by key point.
 
 synth: draws N synthetic side views (default 300) from seed S (default 1)
 into DIR with exact ground truth; --max-width caps their width.
