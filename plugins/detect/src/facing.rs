@@ -11,9 +11,9 @@ use crate::hough::{Circle, WheelPair};
 use crate::place::Fit;
 use crate::raster::Rgbf;
 use crate::tuning::{
-    AXLE_GAP_RATIO, FACING_TIE, HEADLAMP_BRIGHTER, HEADLAMP_GREY, HEADLAMP_MARGIN, HEADLAMP_NEAR,
-    HEADLAMP_SET, HEADLAMP_STEP, HEADLAMP_TYRE, LAMP_FLOOR, LAMP_MIN, LAMP_PAINT, LAMP_RATIO,
-    LAMP_RED,
+    AXLE_GAP_RATIO, FACING_TIE, HEADLAMP_BRIGHTER, HEADLAMP_DARK, HEADLAMP_GREY, HEADLAMP_MARGIN,
+    HEADLAMP_NEAR, HEADLAMP_SET, HEADLAMP_STEP, HEADLAMP_TYRE, LAMP_FLOOR, LAMP_MIN, LAMP_PAINT,
+    LAMP_RATIO, LAMP_RED,
 };
 
 /// What one template's two placements say about the facing.
@@ -304,9 +304,12 @@ fn pale_enclosed(
                 && l >= paint_luma + HEADLAMP_STEP
         })
         .collect();
+    // Dark paint is near every shadow by an absolute measure: the
+    // tolerance shrinks with the paint's brightness below mid-grey.
+    let near = HEADLAMP_NEAR * (paint_luma / 0.5).clamp(HEADLAMP_DARK, 1.0);
     let near_paint = |k: usize| {
         let c = colour(k);
-        (0..3).map(|i| (c[i] - paint[i]).abs()).sum::<f32>() <= HEADLAMP_NEAR
+        (0..3).map(|i| (c[i] - paint[i]).abs()).sum::<f32>() <= near
     };
     let mut seen = vec![false; bw * bh];
     let mut total = 0;
@@ -542,6 +545,24 @@ mod tests {
             }
         });
         assert_eq!(headlamp_vote(&sky, &p), None);
+        // Dark paint: a lamp set in it votes, but a grey patch in a
+        // neutral shadow past the body's end (grass under a pickup's bed)
+        // is not set in the paint, near as both are to black.
+        let navy = [0.02, 0.05, 0.09];
+        assert_eq!(
+            headlamp_vote(&headlamp_scene(navy, 950, dark, lamp), &p),
+            Some("right")
+        );
+        let shadow = Rgbf::from_fn(1000, 400, |x, y| {
+            if (880..910).contains(&x) && (200..220).contains(&y) {
+                image::Rgb([0.3; 3])
+            } else if (100..850).contains(&x) && (150..300).contains(&y) {
+                image::Rgb(navy)
+            } else {
+                image::Rgb([0.03; 3])
+            }
+        });
+        assert_eq!(headlamp_vote(&shadow, &p), None);
     }
 
     fn evidence(left: f64, right: f64) -> Evidence {

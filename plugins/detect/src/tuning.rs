@@ -421,7 +421,9 @@ pub const LAMP_PAINT: f64 = 0.5;
 /// (the median colour between the wheels); a patch of them counts when at
 /// least `HEADLAMP_SET` of a ring `HEADLAMP_MARGIN` wheelbases around its
 /// box lies within `HEADLAMP_NEAR` (summed channels) of the paint, the
-/// wheel masked out to `HEADLAMP_TYRE` tyre radii. The end and the vote's
+/// wheel masked out to `HEADLAMP_TYRE` tyre radii; below mid-grey paint
+/// the tolerance shrinks with the paint's brightness, down to
+/// `HEADLAMP_DARK` of it (dark paint is near every shadow). The end and the vote's
 /// amounts are the red lamp's ([`LAMP_MIN`], [`LAMP_RATIO`]). First values
 /// by reasoning (a clear lamp is near-white, set in paint); `HEADLAMP_SET`
 /// chosen among 0 / 0.1 / 0.3 / 0.5 on the cue's tally on the true wheels
@@ -438,9 +440,17 @@ pub const LAMP_PAINT: f64 = 0.5;
 ///   / 29/31, 19/20; STEP 0 / 0.1: 30/32, 19/20 / 26/27, 18/18; NEAR 0.15
 ///   / 0.35: 27/28, 17/17 / 33/35, 25/26.
 ///
-/// The wrong votes are a 93-px estate, a 218-px sports car in low light, a
-/// fire truck and a lorry in low light (whose axles outrank it). Detection
-/// runs: docs/benchmarks.md, "A headlamp at the front".
+/// Those rows had an absolute ring tolerance; their wrong votes are a
+/// 93-px estate, a 218-px sports car in low light, a fire truck and a
+/// lorry in low light (whose axles outrank it). Then the real orchard
+/// photo, tone-mapped (`--perturb`), swapped: its dark blue paint (luma
+/// 0.04) was "near" every shadow, so grass seen under the bed passed for a
+/// lamp set in the paint. With the tolerance scaled (floor `HEADLAMP_DARK`
+/// 0.2 / 0.4 / none): alone 25/25 / 28/29 / 31/33 (seed 1), 16/16 / 19/19
+/// / 20/21 (seed 2), 1/1 on the real set at each; the orchard's
+/// tone-mapped copy is right at 0.2 and 0.4. Shipped: 0.2, no wrong vote
+/// on any set. Detection runs: docs/benchmarks.md, "A headlamp at the
+/// front".
 pub const HEADLAMP_GREY: f32 = 0.8;
 
 /// See [`HEADLAMP_GREY`].
@@ -460,6 +470,9 @@ pub const HEADLAMP_MARGIN: f64 = 0.01;
 
 /// See [`HEADLAMP_GREY`].
 pub const HEADLAMP_TYRE: f64 = 1.15;
+
+/// See [`HEADLAMP_GREY`].
+pub const HEADLAMP_DARK: f32 = 0.2;
 
 /// How near (relative) a template's key point must lie to its tyre's
 /// outline, at the template's tyre radius, to be placed on the found tyre
