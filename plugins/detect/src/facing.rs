@@ -106,10 +106,7 @@ pub fn axle_vote(p: &WheelPair) -> Option<&'static str> {
 /// red channel at least [`LAMP_FLOOR`] and [`LAMP_RED`] of it above the
 /// other two.
 fn red_in(rgb: &Rgbf, x: [f64; 2], y: [f64; 2]) -> (usize, usize) {
-    let (w, h) = (rgb.width() as f64, rgb.height() as f64);
-    let clip = |v: f64, m: f64| v.clamp(0.0, m) as u32;
-    let (x0, x1) = (clip(x[0].min(x[1]), w), clip(x[0].max(x[1]), w));
-    let (y0, y1) = (clip(y[0].min(y[1]), h), clip(y[0].max(y[1]), h));
+    let [x0, x1, y0, y1] = clip_box(rgb, x, y);
     let mut red = 0;
     for yy in y0..y1 {
         for xx in x0..x1 {
@@ -159,28 +156,38 @@ pub fn lamp_vote(rgb: &Rgbf, p: &WheelPair) -> Option<&'static str> {
     if density(m, ma) >= LAMP_PAINT * redder {
         return None;
     }
-    let (l, r) = (l as f64 / (wb * wb), r as f64 / (wb * wb));
+    // The red end is the rear: the front is the other.
+    lit_end(l as f64 / (wb * wb), r as f64 / (wb * wb))
+        .map(|end| if end == "left" { "right" } else { "left" })
+}
+
+/// The end ("left" or "right") whose lamps, `l` and `r` in wheelbases²,
+/// are at least [`LAMP_MIN`] and [`LAMP_RATIO`] times the other end's.
+fn lit_end(l: f64, r: f64) -> Option<&'static str> {
     if l.max(r) < LAMP_MIN {
         None
-    } else if r >= LAMP_RATIO * l {
-        Some("left")
     } else if l >= LAMP_RATIO * r {
+        Some("left")
+    } else if r >= LAMP_RATIO * l {
         Some("right")
     } else {
         None
     }
 }
 
-/// The facing told by a headlamp: a pale patch (every channel at least
+/// The facing told by a headlamp: pale patches (every channel at least
 /// [`HEADLAMP_GREY`] of the brightest, and [`HEADLAMP_BRIGHTER`] times as
-/// bright as the body's paint between the wheels) enclosed by the body at
-/// one end, in the same boxes as [`lamp_vote`]'s, with at least
-/// [`LAMP_MIN`] wheelbases² of such patches and [`LAMP_RATIO`] times the
-/// other end's, is the front (headlamps are clear or white by the same
-/// lighting rules that make rear lamps red). A patch that touches its box's
-/// edge is not a lamp but the background beyond the body, the sky above
-/// it or a highlight running along it. None on pale paint (no patch is
-/// brighter than it), on a drawing, or when both ends show patches.
+/// bright as the body's paint between the wheels) set in the paint at one
+/// end — from the wheel's centre out to 0.6 wheelbases, at
+/// [`lamp_vote`]'s heights, the wheel masked out — with at least
+/// [`LAMP_MIN`] wheelbases² of them and [`LAMP_RATIO`] times the other
+/// end's, mark the front (headlamps are clear or white by the same
+/// lighting rules that make rear lamps red). A patch that touches its
+/// box's edge is not a lamp but the background beyond the body, the sky
+/// above it or a highlight running along it; one whose surroundings are
+/// not the paint's colour is sky between leaves. None on pale paint (no
+/// patch is brighter than it), on a drawing, or when both ends show
+/// patches.
 pub fn headlamp_vote(rgb: &Rgbf, p: &WheelPair) -> Option<&'static str> {
     let wb = (p.right.cx - p.left.cx).hypot(p.right.cy - p.left.cy);
     if wb <= 0.0 {
@@ -217,15 +224,7 @@ pub fn headlamp_vote(rgb: &Rgbf, p: &WheelPair) -> Option<&'static str> {
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         eprintln!("headlamp: paint {paint:?} left {l:.5} right {r:.5} wb {wb:.1}");
     }
-    if l.max(r) < LAMP_MIN {
-        None
-    } else if l >= LAMP_RATIO * r {
-        Some("left")
-    } else if r >= LAMP_RATIO * l {
-        Some("right")
-    } else {
-        None
-    }
+    lit_end(l, r)
 }
 
 fn luma(p: [f32; 3]) -> f32 {
