@@ -833,38 +833,29 @@ fn conclude(
             .find(|(c, t)| *c == ci && t.coverage >= MIN_CURVE_COVERAGE && !t.points.is_empty())
             .map(|(_, t)| t)
     };
-    let wheel_centres: Vec<(&str, [f64; 2])> = match (&anchor, &template.anchor) {
-        (AnchorFound::Wheels(p), Anchor::Wheels { front, rear, .. }) => {
-            let (f, r) = if best.front_is == "left" {
-                (p.left, p.right)
-            } else {
-                (p.right, p.left)
-            };
-            vec![
-                (front.as_str(), [f.cx, f.cy]),
-                (rear.as_str(), [r.cx, r.cy]),
-            ]
+    // The found wheels, front first.
+    let front_rear = match &anchor {
+        AnchorFound::Wheels(p) if best.front_is == "left" => Some((p.left, p.right)),
+        AnchorFound::Wheels(p) => Some((p.right, p.left)),
+        AnchorFound::Box(_) => None,
+    };
+    // The template's wheel key points with the wheels found for them.
+    let wheels_of: Vec<(&str, Circle)> = match (front_rear, &template.anchor) {
+        (Some((f, r)), Anchor::Wheels { front, rear, .. }) => {
+            vec![(front.as_str(), f), (rear.as_str(), r)]
         }
         _ => Vec::new(),
     };
+    let wheel_centres: Vec<(&str, [f64; 2])> =
+        wheels_of.iter().map(|(n, c)| (*n, [c.cx, c.cy])).collect();
     // A key point on the template's tyre (a motorcycle's tips, which are
     // its tyres' ends) goes to the same place on the found tyre, whose
     // radius the template's fixed one only approximates.
-    let found_tyres: Vec<([f64; 2], Circle)> = match (&anchor, &template.anchor) {
-        (AnchorFound::Wheels(p), Anchor::Wheels { front, rear, .. }) => {
-            let (f, r) = if best.front_is == "left" {
-                (p.left, p.right)
-            } else {
-                (p.right, p.left)
-            };
-            [(front, f), (rear, r)]
-                .into_iter()
-                .filter_map(|(n, c)| Some((*template.keypoints.get(n)?, c)))
-                .collect()
-        }
-        _ => Vec::new(),
-    };
-    let on_tyre = |p: [f64; 2]| {
+    let found_tyres: Vec<([f64; 2], Circle)> = wheels_of
+        .iter()
+        .filter_map(|(n, c)| Some((*template.keypoints.get(*n)?, *c)))
+        .collect();
+    let onto_tyre = |p: [f64; 2]| {
         let Anchor::Wheels { radius, .. } = &template.anchor else {
             return None;
         };
@@ -902,17 +893,15 @@ fn conclude(
             .iter()
             .find(|(n, _)| n == name)
             .map(|(_, c)| *c);
-        let kp = match (ends.get(name.as_str()), centre, extreme) {
-            (_, Some(c), _) => to_input(c),
-            (Some(v), _, _) => [
+        let kp = match (ends.get(name.as_str()), centre, extreme, onto_tyre(*p)) {
+            (_, Some(c), _, _) => to_input(c),
+            (Some(v), _, _, _) => [
                 v.iter().map(|p| p[0]).sum::<f64>() / v.len() as f64,
                 v.iter().map(|p| p[1]).sum::<f64>() / v.len() as f64,
             ],
-            (None, None, Some(e)) => to_input(e),
-            (None, None, None) if on_tyre(*p).is_some() => {
-                to_input(on_tyre(*p).expect("just checked"))
-            }
-            (None, None, None) => {
+            (None, None, Some(e), _) => to_input(e),
+            (None, None, None, Some(t)) => to_input(t),
+            (None, None, None, None) => {
                 let reg = best.deformation.apply(best.frame.apply(*p));
                 let snap = best
                     .traced
@@ -928,12 +917,7 @@ fn conclude(
         out.keypoints.insert(name.clone(), kp);
     }
     snap_joints(&mut out, template, &ends);
-    if let AnchorFound::Wheels(p) = &anchor {
-        let (f, r) = if best.front_is == "left" {
-            (p.left, p.right)
-        } else {
-            (p.right, p.left)
-        };
+    if let (AnchorFound::Wheels(p), Some((f, r))) = (&anchor, front_rear) {
         let to_input = |c: &Circle| Circle {
             cx: c.cx * s,
             cy: c.cy * s,
@@ -1434,19 +1418,18 @@ pub(crate) mod tests {
             &Host::detached(),
         );
         // The drawn roof's highest point.
-        let roof = car.curves.iter().find(|c| c.label == "roof_line").unwrap();
-        let pts: Vec<[f64; 2]> = roof.points.iter().map(|p| lift(*p)).collect();
-        let top = (0..=1000)
-            .map(|k| {
-                let t = k as f64 / 1000.0;
-                let w = [
-                    (1.0 - t).powi(3),
-                    3.0 * t * (1.0 - t).powi(2),
-                    3.0 * t * t * (1.0 - t),
-                    t.powi(3),
-                ];
-                [0, 1].map(|i| (0..4).map(|j| w[j] * pts[j][i]).sum::<f64>())
-            })
+        let mut roof = car
+            .curves
+            .iter()
+            .find(|c| c.label == "roof_line")
+            .unwrap()
+            .clone();
+        roof.points = roof.points.iter().map(|p| lift(*p)).collect();
+        let top = roof
+            .chain()
+            .sample_by_arc_step(0.001)
+            .iter()
+            .map(|s| [s.point.x, s.point.y])
             .min_by(|a, b| a[1].total_cmp(&b[1]))
             .unwrap();
         let (l, x0, y0) = DRAWN;

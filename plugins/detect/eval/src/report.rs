@@ -43,17 +43,18 @@ pub struct Row {
     /// Middle axles found, and in the truth (`synth.other_wheels`).
     pub middle: (usize, usize),
     /// The red-lamp facing vote on the true wheels, where it votes:
-    /// whether it names the truth's front (see [`lamp_on_truth`]).
+    /// whether it names the truth's front (see [`lamps_on_truth`]).
     pub lamp: Option<bool>,
     /// The headlamp facing vote on the true wheels, likewise.
     pub headlamp: Option<bool>,
 }
 
-/// The red-lamp facing cue ([`restyle_detect::facing::lamp_vote`]) on the
-/// picture at working size with the truth's outer wheels: `Some(right)`
-/// where it votes. This is how its constants are judged apart from the
-/// wheel search (`tuning::LAMP_RED`).
-pub fn lamp_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<[Option<bool>; 2]> {
+/// The lamp facing cues — red ([`restyle_detect::facing::lamp_vote`]) and
+/// pale ([`restyle_detect::facing::headlamp_vote`]) — on the picture at
+/// working size with the truth's outer wheels: for each, `Some(right)`
+/// where it votes. This is how their constants are judged apart from the
+/// wheel search (`tuning::LAMP_RED`, `tuning::HEADLAMP_GREY`).
+pub fn lamps_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<[Option<bool>; 2]> {
     use restyle_detect::hough::{Circle, WheelPair};
     let wheels = truth["wheels"].as_array()?;
     let work = restyle_detect::raster::working(img);
