@@ -326,7 +326,7 @@ fn main() {
                 }
             };
             if cues_only {
-                let votes = report::lamps_on_truth(&img, truth).unwrap_or([None, None]);
+                let votes = report::lamps_on_truth(&img, truth);
                 cue_tally.push((set.clone(), name.clone(), votes));
                 continue;
             }
@@ -361,7 +361,7 @@ fn main() {
                     eprintln!("detect-eval: {}: {e}", path.display());
                 }
             }
-            let [lamp, headlamp] = report::lamps_on_truth(&img, truth).unwrap_or([None, None]);
+            let [lamp, headlamp] = report::lamps_on_truth(&img, truth);
             drop(img);
             stages.push(format!(
                 "{name}: {}",

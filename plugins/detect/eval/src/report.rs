@@ -54,7 +54,25 @@ pub struct Row {
 /// working size with the truth's outer wheels: for each, `Some(right)`
 /// where it votes. This is how their constants are judged apart from the
 /// wheel search (`tuning::LAMP_RED`, `tuning::HEADLAMP_GREY`).
-pub fn lamps_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<[Option<bool>; 2]> {
+pub fn lamps_on_truth(img: &restyle_sdk::Image, truth: &Value) -> [Option<bool>; 2] {
+    pair_on_truth(img, truth).map_or([None, None], |(work, pair)| {
+        let front = truth["front_is"].as_str();
+        let right = |v: Option<&str>| v.map(|v| Some(v) == front);
+        [
+            right(restyle_detect::facing::lamp_vote(&work.rgb, &pair)),
+            right(restyle_detect::facing::headlamp_vote(&work.rgb, &pair)),
+        ]
+    })
+}
+
+/// The picture at working size and the truth's outer wheels on it.
+fn pair_on_truth(
+    img: &restyle_sdk::Image,
+    truth: &Value,
+) -> Option<(
+    restyle_detect::raster::Working,
+    restyle_detect::hough::WheelPair,
+)> {
     use restyle_detect::hough::{Circle, WheelPair};
     let wheels = truth["wheels"].as_array()?;
     let work = restyle_detect::raster::working(img);
@@ -74,12 +92,7 @@ pub fn lamps_on_truth(img: &restyle_sdk::Image, truth: &Value) -> Option<[Option
         score: 1.0,
         middle: [None, None],
     };
-    let front = truth["front_is"].as_str();
-    let right = |v: Option<&str>| v.map(|v| Some(v) == front);
-    Some([
-        right(restyle_detect::facing::lamp_vote(&work.rgb, &pair)),
-        right(restyle_detect::facing::headlamp_vote(&work.rgb, &pair)),
-    ])
+    Some((work, pair))
 }
 
 /// The facing cues on the true wheels, per set: how often each votes and
