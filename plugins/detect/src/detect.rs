@@ -736,9 +736,11 @@ fn conclude(
         template,
         anchor,
         index,
-        fit: best,
+        fit: mut best,
     } = placed;
     let work = shared.work;
+    let polys = crate::place::registered(template, &best.frame, &best.deformation);
+    crate::place::to_corners(template, index, &mut best.traced, &polys, &best.frame);
     dbg.registration(&work.rgb, index, template, &best.frame, &best.deformation);
 
     host.progress(0.9, "fitting Béziers");

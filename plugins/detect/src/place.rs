@@ -10,7 +10,7 @@ use crate::frame::Frame;
 use crate::height::{glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
-use crate::tuning::ARCH_TOP;
+use crate::tuning::{ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN};
 
 /// One placement of the template and what it found.
 pub(crate) struct Fit {
@@ -245,13 +245,12 @@ pub(crate) fn place(
         }),
     );
     let mut traced = Vec::new();
-    for (ci, c) in template.curves.iter().enumerate() {
-        let chain = c.chain();
-        let poly: Vec<[f64; 2]> = chain
-            .sample_by_arc_step(0.004)
-            .iter()
-            .map(|s| deformation.apply(frame.apply([s.point.x, s.point.y])))
-            .collect();
+    for (ci, (c, poly)) in template
+        .curves
+        .iter()
+        .zip(registered(template, &frame, &deformation))
+        .enumerate()
+    {
         let band = c.constraints.search * scale;
         let t = select::trace(index, &poly, band, frame.axis(c.constraints.orientation));
         traced.push((ci, t));
@@ -332,6 +331,256 @@ fn keep_below(
     replace(traced, redone);
 }
 
+/// Each template curve placed by `frame` and bent by `deformation`, as a
+/// polyline (samples 0.004 frame units apart).
+pub(crate) fn registered(
+    template: &Template,
+    frame: &Frame,
+    deformation: &Deformation,
+) -> Vec<Vec<[f64; 2]>> {
+    template
+        .curves
+        .iter()
+        .map(|c| {
+            c.chain()
+                .sample_by_arc_step(0.004)
+                .iter()
+                .map(|s| deformation.apply(frame.apply([s.point.x, s.point.y])))
+                .collect()
+        })
+        .collect()
+}
+
+/// A horizontal line between two others (a roof between the windshield
+/// and the rear window, a rocker between the arches) ends where the
+/// picture's edge turns off it, not where the registered template ends:
+/// an estate's roof runs on past the hatchback's to an upright tailgate,
+/// a sports car's stops short where its fastback begins. The line is
+/// traced again along its registered curve continued by
+/// [`CORNER_REACH`] at both ends; the run of that trace around the first
+/// trace's middle, up to a gap longer than [`CORNER_GAP`], is searched
+/// near each end for the corner nearest that end (a turn of at least
+/// [`CORNER_TURN`] between chords [`CORNER_ARM`] either side, sharper
+/// than its neighbours'; failing that, the run's own end past the first
+/// trace's and short of the continued curve's, reached along the line's
+/// axis, where the edge turned too sharply to be traced); the line ends
+/// there, or where it ended before when there is none. The neighbour that shares the key point is cut
+/// at (or extended to) the same corner. A line traced between its
+/// neighbours' ends (`meet_neighbours`, a rocker) keeps them.
+///
+/// The coverage of each line is left as the first trace measured it, so
+/// the choice of template and facing does not depend on this step, which
+/// runs once per template on the placement chosen (`polys` from
+/// [`registered`]).
+pub(crate) fn to_corners(
+    template: &Template,
+    index: &PointIndex,
+    traced: &mut [(usize, select::Traced)],
+    polys: &[Vec<[f64; 2]>],
+    frame: &Frame,
+) {
+    let scale = frame.scale();
+    let stations = |len: f64| (len * scale / select::STEP).round().max(1.0) as usize;
+    let (reach, gap, arm) = (
+        stations(CORNER_REACH),
+        stations(CORNER_GAP),
+        stations(CORNER_ARM).max(2),
+    );
+    let min_cos = CORNER_TURN.to_radians().cos();
+    let shared = |name: &str, not: usize| {
+        template
+            .curves
+            .iter()
+            .enumerate()
+            .any(|(k, c)| k != not && (c.from == name || c.to == name))
+    };
+    let mut corners: Vec<(usize, &str, [f64; 2])> = Vec::new();
+    let mut redone = Vec::new();
+    for (k, (ci, t)) in traced.iter().enumerate() {
+        let c = &template.curves[*ci];
+        if c.constraints.orientation != Orientation::Horizontal
+            || c.constraints.meet_neighbours
+            || !shared(&c.from, *ci)
+            || !shared(&c.to, *ci)
+            || t.coverage < crate::tuning::MIN_CURVE_COVERAGE
+            || t.points.len() < 4 * arm
+        {
+            continue;
+        }
+        let Some(longer) = continued(&polys[*ci], CORNER_REACH * scale) else {
+            continue;
+        };
+        let band = c.constraints.search * scale;
+        let Some(axis) = frame.axis(c.constraints.orientation) else {
+            continue;
+        };
+        let e = select::trace(index, &longer, band, Some(axis));
+        if e.points.len() < 4 * arm {
+            continue;
+        }
+        // The run around the first trace's middle, up to a long gap.
+        let (lo, hi) = run_around(
+            &e.backed,
+            nearest(&e.points, t.points[t.points.len() / 2]),
+            gap,
+        );
+        if hi < lo + 4 * arm {
+            continue;
+        }
+        let p = &e.points;
+        let cos_turn = |i: usize| {
+            let (a, b) = (sub(p[i], p[i - arm]), sub(p[i + arm], p[i]));
+            (a[0] * b[0] + a[1] * b[1]) / (a[0].hypot(a[1]) * b[0].hypot(b[1])).max(1e-12)
+        };
+        let (start, end) = (
+            nearest(p, t.points[0]),
+            nearest(p, *t.points.last().expect("points")),
+        );
+        // The corner nearest the first trace's end: of the turns of at
+        // least CORNER_TURN that are sharper than their neighbours, the
+        // one closest to it (a sedan's rear window meets its deck at a
+        // sharper corner than the roof meets the window).
+        // Where there is no such turn and the run stops past the first
+        // trace's end, the edge turned off the line too sharply to be
+        // traced (an estate's tailgate): that end is the corner.
+        let corner = |range: std::ops::Range<usize>, from: usize, run_end: usize| {
+            range
+                .filter(|&i| {
+                    let c = cos_turn(i);
+                    c <= min_cos
+                        && (i <= arm || cos_turn(i - 1) >= c)
+                        && (i + arm + 1 >= p.len() || cos_turn(i + 1) >= c)
+                })
+                .min_by_key(|&i| i.abs_diff(from))
+                .or((run_end.abs_diff(from) > arm).then_some(run_end))
+        };
+        // A run that reaches the continued curve's end ran out of reach,
+        // not off an edge; one that bent away before it ends (a fastback
+        // leaving the band) did not leave the line at a corner.
+        let (first, last) = (longer[0], *longer.last().expect("points"));
+        let short_of = |i: usize, q: [f64; 2]| dist2(p[i], q).sqrt() > CORNER_ARM * scale;
+        let along = |a: [f64; 2], b: [f64; 2]| {
+            let d = sub(b, a);
+            (d[0] * axis[0] + d[1] * axis[1]).abs() >= min_cos * d[0].hypot(d[1])
+        };
+        let (lo_end, hi_end) = (
+            if lo < start && short_of(lo, first) && along(p[lo], p[lo + arm]) {
+                lo
+            } else {
+                start
+            },
+            if hi > end && short_of(hi, last) && along(p[hi - arm], p[hi]) {
+                hi
+            } else {
+                end
+            },
+        );
+        let mid = (lo + hi) / 2;
+        let a = corner(
+            (lo + arm).max(start.saturating_sub(reach))..(start + reach).min(mid),
+            start,
+            lo_end,
+        )
+        .unwrap_or(start.max(lo));
+        let b = corner(
+            (end.saturating_sub(reach)).max(mid)..(end + reach).min(hi + 1 - arm),
+            end,
+            hi_end,
+        )
+        .unwrap_or(end.min(hi));
+        if b <= a + 2 * arm {
+            continue;
+        }
+        if a != start {
+            corners.push((*ci, c.from.as_str(), p[a]));
+        }
+        if b != end {
+            corners.push((*ci, c.to.as_str(), p[b]));
+        }
+        redone.push((
+            k,
+            select::Traced {
+                points: p[a..=b].to_vec(),
+                backed: e.backed[a..=b].to_vec(),
+                coverage: t.coverage,
+            },
+        ));
+    }
+    replace(traced, redone);
+    // Neighbours meet the line at its corner.
+    for (owner, name, q) in corners {
+        for (ci, t) in traced.iter_mut() {
+            let c = &template.curves[*ci];
+            if *ci == owner || t.points.len() < 2 {
+                continue;
+            }
+            let near = nearest(&t.points, q);
+            if c.from == name {
+                t.points.drain(..near);
+                t.backed.drain(..near);
+                t.points.insert(0, q);
+                t.backed.insert(0, true);
+            } else if c.to == name {
+                t.points.truncate(near + 1);
+                t.backed.truncate(near + 1);
+                t.points.push(q);
+                t.backed.push(true);
+            }
+        }
+    }
+}
+
+/// `poly` continued by `by` along its end tangents at both ends (None for
+/// a polyline without length at an end).
+fn continued(poly: &[[f64; 2]], by: f64) -> Option<Vec<[f64; 2]>> {
+    let (&p0, &p1) = (poly.first()?, poly.get(1)?);
+    let (&q1, &q0) = (poly.last()?, poly.get(poly.len() - 2)?);
+    let unit = |a: [f64; 2]| {
+        let n = a[0].hypot(a[1]);
+        (n > 1e-9).then(|| [a[0] / n, a[1] / n])
+    };
+    let (back, ahead) = (unit(sub(p0, p1))?, unit(sub(q1, q0))?);
+    let mut out = vec![[p0[0] + back[0] * by, p0[1] + back[1] * by]];
+    out.extend_from_slice(poly);
+    out.push([q1[0] + ahead[0] * by, q1[1] + ahead[1] * by]);
+    Some(out)
+}
+
+/// The index of the point of `pts` (not empty) nearest `q`.
+fn nearest(pts: &[[f64; 2]], q: [f64; 2]) -> usize {
+    (0..pts.len())
+        .min_by(|&a, &b| dist2(pts[a], q).total_cmp(&dist2(pts[b], q)))
+        .expect("points")
+}
+
+/// The first and last backed points of the run through `m` that no gap
+/// of more than `gap` points breaks.
+fn run_around(backed: &[bool], m: usize, gap: usize) -> (usize, usize) {
+    let reach = |ks: &mut dyn Iterator<Item = usize>| {
+        let (mut last, mut run) = (m, 0);
+        for i in ks {
+            if backed[i] {
+                (last, run) = (i, 0);
+            } else {
+                run += 1;
+                if run > gap {
+                    break;
+                }
+            }
+        }
+        last
+    };
+    (reach(&mut (0..m).rev()), reach(&mut (m..backed.len())))
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
 /// Second traces in place of the first.
 fn replace(traced: &mut [(usize, select::Traced)], redone: Vec<(usize, select::Traced)>) {
     for (k, again) in redone {
@@ -380,6 +629,7 @@ mod tests {
     fn traced_at(y: f64) -> select::Traced {
         select::Traced {
             points: (0..100).map(|k| [20.0 + 3.6 * k as f64, y]).collect(),
+            backed: vec![true; 100],
             coverage: 1.0,
         }
     }
@@ -398,5 +648,111 @@ mod tests {
         assert!((belt_y(115.0) - 180.0).abs() < 1.0, "{}", belt_y(115.0));
         // Already 0.2 wheelbases under it: left alone.
         assert!((belt_y(180.0) - 180.0).abs() < 1e-9);
+    }
+
+    /// A windshield, a roof and a rear window meeting at key points; the
+    /// roof ends at 0.7 (280 px on a 400-px frame).
+    fn glasshouse() -> Template {
+        let json = r#"{"format": 1, "id": "com.acme.car", "version": "1", "kind": "car",
+            "anchor": {"type": "box"},
+            "keypoints": {"ws": [0.05, 0.45], "rf": [0.25, 0.25], "rr": [0.7, 0.25], "tl": [0.85, 0.5]},
+            "curves": [
+              {"label": "windshield_line", "from": "ws", "to": "rf",
+               "points": [[0.05, 0.45], [0.12, 0.38], [0.18, 0.31], [0.25, 0.25]],
+               "constraints": {"orientation": "any"}},
+              {"label": "roof_line", "from": "rf", "to": "rr",
+               "points": [[0.25, 0.25], [0.4, 0.25], [0.55, 0.25], [0.7, 0.25]],
+               "constraints": {"orientation": "horizontal"}},
+              {"label": "rear_window_line", "from": "rr", "to": "tl",
+               "points": [[0.7, 0.25], [0.75, 0.3], [0.8, 0.4], [0.85, 0.5]],
+               "constraints": {"orientation": "any"}}]}"#;
+        Template::from_json(json, "car.json").unwrap()
+    }
+
+    /// Edge points every pixel along the polyline `pts`.
+    fn outline(pts: &[[f64; 2]]) -> PointIndex {
+        let mut points = Vec::new();
+        for w in pts.windows(2) {
+            let d = sub(w[1], w[0]);
+            let n = d[0].hypot(d[1]);
+            for k in 0..n as usize {
+                let u = k as f64 / n;
+                points.push(EdgePoint {
+                    pos: [w[0][0] + u * d[0], w[0][1] + u * d[1]],
+                    tangent: [d[0] / n, d[1] / n],
+                });
+            }
+        }
+        PointIndex::new(points, 520.0, 300.0)
+    }
+
+    /// The roof's ends and the rear window's start after `to_corners`,
+    /// the frame's origin 40 px in.
+    fn roof_on(index: &PointIndex) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        let template = glasshouse();
+        let frame = Frame::affine([40.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
+        let polys: Vec<Vec<[f64; 2]>> = template
+            .curves
+            .iter()
+            .map(|c| {
+                c.chain()
+                    .sample_by_arc_step(0.004)
+                    .iter()
+                    .map(|s| frame.apply([s.point.x, s.point.y]))
+                    .collect()
+            })
+            .collect();
+        let mut traced: Vec<(usize, select::Traced)> = template
+            .curves
+            .iter()
+            .zip(&polys)
+            .enumerate()
+            .map(|(ci, (c, poly))| {
+                let band = c.constraints.search * 400.0;
+                (
+                    ci,
+                    select::trace(index, poly, band, frame.axis(c.constraints.orientation)),
+                )
+            })
+            .collect();
+        to_corners(&template, index, &mut traced, &polys, &frame);
+        let roof = &traced[1].1.points;
+        (roof[0], *roof.last().unwrap(), traced[2].1.points[0])
+    }
+
+    #[test]
+    fn a_roof_ends_where_the_edge_turns_off_it() {
+        // Frame x 0.25..0.7 (the template's roof) is 140..320 px here.
+        // An estate: the roof runs on to an upright tailgate at 380 px,
+        // 60 px past the template's roof.
+        let estate = outline(&[
+            [80.0, 180.0],
+            [140.0, 100.0],
+            [380.0, 100.0],
+            [384.0, 200.0],
+        ]);
+        let (front, rear, window) = roof_on(&estate);
+        assert!((rear[0] - 380.0).abs() < 8.0, "{rear:?}");
+        assert!((front[0] - 140.0).abs() < 8.0, "{front:?}");
+        assert!((window[0] - rear[0]).abs() < 1e-9, "{window:?} {rear:?}");
+        // A fastback: the roof turns 17 degrees down at 260 px, 60 px short
+        // of the template's end; the traced edge would run on down it.
+        let fastback = outline(&[
+            [80.0, 180.0],
+            [140.0, 100.0],
+            [260.0, 100.0],
+            [440.0, 155.0],
+        ]);
+        let (_, rear, window) = roof_on(&fastback);
+        assert!((rear[0] - 260.0).abs() < 8.0, "{rear:?}");
+        assert!((window[0] - rear[0]).abs() < 1e-9, "{window:?} {rear:?}");
+        // An edge that runs on straight past the reach (a horizon behind
+        // the roof) is no corner: the roof keeps its ends.
+        let long = outline(&[[0.0, 100.0], [520.0, 100.0]]);
+        let (front, rear, _) = roof_on(&long);
+        assert!(
+            (front[0] - 140.0).abs() < 4.0 && (rear[0] - 320.0).abs() < 4.0,
+            "{front:?} {rear:?}"
+        );
     }
 }

@@ -79,11 +79,13 @@ pub struct Traced {
     /// Points of the result, one per station from the first to the last
     /// station with an edge (gaps between interpolated).
     pub points: Vec<[f64; 2]>,
+    /// Per point, whether an edge point backs it (false in a gap).
+    pub backed: Vec<bool>,
     /// Fraction of stations backed by an edge point.
     pub coverage: f64,
 }
 
-const STEP: f64 = 3.0;
+pub(crate) const STEP: f64 = 3.0;
 
 /// Largest offset change between neighbouring stations (px; offsets are
 /// whole pixels, as the 3.5 px of the programme before allowed).
@@ -120,6 +122,7 @@ pub fn trace(index: &PointIndex, poly: &[[f64; 2]], band: f64, axis: Option<[f64
     if n < 2 {
         return Traced {
             points: poly.to_vec(),
+            backed: vec![false; poly.len()],
             coverage: 0.0,
         };
     }
@@ -187,8 +190,10 @@ pub fn trace(index: &PointIndex, poly: &[[f64; 2]], band: f64, axis: Option<[f64
             [q[0] - t[1] * d, q[1] + t[0] * d]
         })
         .collect();
+    let backed = (first..=last).map(|i| offset[i].is_some()).collect();
     Traced {
         points,
+        backed,
         coverage: covered as f64 / n as f64,
     }
 }

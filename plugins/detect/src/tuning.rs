@@ -340,6 +340,23 @@ pub const JOINT_COVERAGE: f64 = 0.3;
 /// See [`JOINT_COVERAGE`].
 pub const JOINT_MISS: f64 = 0.03;
 
+/// A horizontal line between two others ends at the corner where the
+/// picture's edge turns off it (`place::to_corners`): it is traced
+/// along its registered curve continued by CORNER_REACH (frame units:
+/// wheelbases) at both ends, the trace is cut at a gap longer than
+/// CORNER_GAP, and near each end the sharpest turn between chords
+/// CORNER_ARM long either side is its end where it turns by at least
+/// CORNER_TURN degrees. REACH: an estate's roof runs about 0.3
+/// wheelbases past a hatchback's; ARM: longer than a traced edge's
+/// pixel steps, shorter than a windshield.
+pub const CORNER_REACH: f64 = 0.35;
+/// See [`CORNER_REACH`].
+pub const CORNER_GAP: f64 = 0.02;
+/// See [`CORNER_REACH`].
+pub const CORNER_ARM: f64 = 0.03;
+/// See [`CORNER_REACH`].
+pub const CORNER_TURN: f64 = 10.0;
+
 /// How much darker (a share of the rim's brightness) the ring just
 /// outside a wheel circle must be than the ring just inside it for the
 /// circle to be a light rim in dark rubber ([`crate::tyres::rim_to_tyre`]),
