@@ -722,28 +722,21 @@ mod tests {
 
     #[test]
     fn a_roof_ends_where_the_edge_turns_off_it() {
-        // Frame x 0.25..0.7 (the template's roof) is 140..320 px here.
+        // Frame x 0.25..0.7 (the template's roof) is 140..320 px here; a
+        // windshield up to the roof at 140 px, the roof to `corner`, then
+        // down to `tail`.
+        let car = |corner: [f64; 2], tail: [f64; 2]| {
+            outline(&[[80.0, 180.0], [140.0, 100.0], corner, tail])
+        };
         // An estate: the roof runs on to an upright tailgate at 380 px,
         // 60 px past the template's roof.
-        let estate = outline(&[
-            [80.0, 180.0],
-            [140.0, 100.0],
-            [380.0, 100.0],
-            [384.0, 200.0],
-        ]);
-        let (front, rear, window) = roof_on(&estate);
+        let (front, rear, window) = roof_on(&car([380.0, 100.0], [384.0, 200.0]));
         assert!((rear[0] - 380.0).abs() < 8.0, "{rear:?}");
         assert!((front[0] - 140.0).abs() < 8.0, "{front:?}");
         assert!((window[0] - rear[0]).abs() < 1e-9, "{window:?} {rear:?}");
         // A fastback: the roof turns 17 degrees down at 260 px, 60 px short
         // of the template's end; the traced edge would run on down it.
-        let fastback = outline(&[
-            [80.0, 180.0],
-            [140.0, 100.0],
-            [260.0, 100.0],
-            [440.0, 155.0],
-        ]);
-        let (_, rear, window) = roof_on(&fastback);
+        let (_, rear, window) = roof_on(&car([260.0, 100.0], [440.0, 155.0]));
         assert!((rear[0] - 260.0).abs() < 8.0, "{rear:?}");
         assert!((window[0] - rear[0]).abs() < 1e-9, "{window:?} {rear:?}");
         // An edge that runs on straight past the reach (a horizon behind
