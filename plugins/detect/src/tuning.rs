@@ -348,7 +348,21 @@ pub const JOINT_MISS: f64 = 0.03;
 /// CORNER_ARM long either side is its end where it turns by at least
 /// CORNER_TURN degrees. REACH: an estate's roof runs about 0.3
 /// wheelbases past a hatchback's; ARM: longer than a traced edge's
-/// pixel steps, shorter than a windshield.
+/// pixel steps, shorter than a windshield; GAP: a few stations.
+/// Measured 2026-12-21 (one run each of `detect-eval ../shared/data
+/// target/synth target/synth2`, roofs within 1.5 % L seed 1 / seed 2 /
+/// real, key points median % L, all targets seed 1 / seed 2):
+/// - TURN 6: roofs 155 / 135 / 4 of 5, key points 2.91 / 3.27 / 1.46,
+///   all 149 / 126;
+/// - TURN 10 (shipped), REACH 0.35: roofs 157 / 139 / 4, key points
+///   1.95 / 2.26 / 1.66, all 150 / 131;
+/// - TURN 15: roofs 153 / 138 / 3, key points 1.89 / 2.07 / 1.23, all
+///   147 / 129;
+/// - REACH 0.25: roofs 159 / 144 / 4, key points 2.05 / 2.64 / 1.46,
+///   all 149 / 131 (shorter reach keeps fewer estate roofs' ends);
+/// - without the step (a3ec419): roofs 143 / 124 / 4, key points 2.50 /
+///   2.97 / 1.23, all 140 / 122.
+/// ARM and GAP were not swept.
 pub const CORNER_REACH: f64 = 0.35;
 /// See [`CORNER_REACH`].
 pub const CORNER_GAP: f64 = 0.02;
