@@ -691,17 +691,7 @@ mod tests {
     fn roof_on(index: &PointIndex) -> ([f64; 2], [f64; 2], [f64; 2]) {
         let template = glasshouse();
         let frame = Frame::affine([40.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
-        let polys: Vec<Vec<[f64; 2]>> = template
-            .curves
-            .iter()
-            .map(|c| {
-                c.chain()
-                    .sample_by_arc_step(0.004)
-                    .iter()
-                    .map(|s| frame.apply([s.point.x, s.point.y]))
-                    .collect()
-            })
-            .collect();
+        let polys = registered(&template, &frame, &Deformation::identity());
         let mut traced: Vec<(usize, select::Traced)> = template
             .curves
             .iter()

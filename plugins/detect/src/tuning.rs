@@ -362,6 +362,7 @@ pub const JOINT_MISS: f64 = 0.03;
 ///   all 149 / 131 (shorter reach keeps fewer estate roofs' ends);
 /// - without the step (a3ec419): roofs 143 / 124 / 4, key points 2.50 /
 ///   2.97 / 1.23, all 140 / 122.
+///
 /// ARM and GAP were not swept.
 pub const CORNER_REACH: f64 = 0.35;
 /// See [`CORNER_REACH`].
