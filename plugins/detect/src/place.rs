@@ -458,7 +458,7 @@ pub(crate) fn to_corners(
         // not off an edge; one that bent away before it ends (a fastback
         // leaving the band) did not leave the line at a corner.
         let (first, last) = (longer[0], *longer.last().expect("points"));
-        let short_of = |i: usize, q: [f64; 2]| dist2(p[i], q).sqrt() > CORNER_ARM * scale;
+        let short_of = |i: usize, q: [f64; 2]| crate::fit::dist(p[i], q) > CORNER_ARM * scale;
         let along = |a: [f64; 2], b: [f64; 2]| {
             let d = sub(b, a);
             (d[0] * axis[0] + d[1] * axis[1]).abs() >= min_cos * d[0].hypot(d[1])
