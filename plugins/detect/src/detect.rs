@@ -435,7 +435,7 @@ fn anchor_of(shared: &Shared<'_>, template: &Template) -> Option<AnchorFound> {
             };
             let pair = hough::wheel_pair(&shared.cands, (w, h), *radius_range, *tilt, &body_beyond);
             pair.map(|p| {
-                let p = hough::outer_axles(&shared.cands, p, &body_beyond);
+                let p = hough::outer_axles(&shared.cands, p, *radius_range, &body_beyond);
                 let (left, right) = tyres_of(&shared.edges, p.left, p.right);
                 // A rim the edges could not grow, grown by its rubber.
                 let (left, right) = crate::tyres::rubber_pair(&shared.work.rgb, left, right);

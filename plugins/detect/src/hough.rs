@@ -10,6 +10,7 @@
 use rayon::prelude::*;
 
 use crate::edges::Edges;
+use crate::tuning::AXLE_GROUP_EVEN;
 
 /// A circle found, working-scale pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,15 +145,24 @@ fn votes_at(
 /// The pair widened to the outermost axles: a lorry's best-scoring pair
 /// is often two neighbouring axles. Beyond either wheel, the nearest
 /// candidate in line with the pair (centre within 6 % of the wheelbase of
-/// the line through them), of the same size (within 1.3×), with a third
-/// of its outline on edges, and no farther from that wheel than 0.6 of
-/// the pair's wheelbase (a tandem axle, not the next car's wheel) becomes
-/// the new end, the old one a middle axle (at most two), as long as the
-/// widened pair still passes `accept`. Wheels in line between the ends
-/// are middle axles too.
+/// the line through them), of the same size (within 1.3× of the pair's
+/// wheels, or of a rim or tyre ringed around one of them: a rim may
+/// stand for its wheel on one axle and the tyre on the next), with a
+/// third of its outline on edges, and no farther from that wheel than
+/// 0.6 of the pair's wheelbase (a tandem axle, not the next car's wheel)
+/// becomes the new end, the old one a middle axle (at most two), as long
+/// as the widened pair still passes `accept`. Wheels in line between the
+/// ends are middle axles too.
+///
+/// Three or more axles evenly spaced ([`AXLE_GROUP_EVEN`]) are a lorry's
+/// rear group with its cab's front axle still to find, farther off: the
+/// nearest wheel beyond either end, however far, becomes the new end as
+/// long as the widened pair's tyres are still not too small for its
+/// wheelbase (`radius_range`, as [`wheel_pair`] asks of a pair).
 pub fn outer_axles(
     cands: &[Circle],
     pair: WheelPair,
+    radius_range: [f64; 2],
     accept: &dyn Fn(&Circle, &Circle) -> bool,
 ) -> WheelPair {
     let mut p = pair;
@@ -160,10 +170,21 @@ pub fn outer_axles(
     let wb = (r0.cx - l0.cx).hypot(r0.cy - l0.cy);
     let mean_r = 0.5 * (l0.r + r0.r);
     let slope = (r0.cy - l0.cy) / (r0.cx - l0.cx).max(1e-9);
+    let ringed = |c: &Circle, end: &Circle| {
+        (c.cx - end.cx).hypot(c.cy - end.cy) <= 0.25 * end.r && c.score >= 0.3
+    };
+    let sizes: Vec<f64> = std::iter::once(mean_r)
+        .chain(
+            cands
+                .iter()
+                .filter(|c| ringed(c, &l0) || ringed(c, &r0))
+                .map(|c| c.r),
+        )
+        .collect();
     let in_line = |c: &Circle| {
-        let ratio = c.r.max(mean_r) / c.r.min(mean_r);
+        let same_size = sizes.iter().any(|&s| c.r.max(s) / c.r.min(s) <= 1.3);
         let cy = l0.cy + slope * (c.cx - l0.cx);
-        ratio <= 1.3 && (c.cy - cy).abs() <= 0.06 * wb && c.score >= 0.3
+        same_size && (c.cy - cy).abs() <= 0.06 * wb && c.score >= 0.3
     };
     for _ in 0..2 {
         if p.middle[1].is_some() {
@@ -222,7 +243,38 @@ pub fn outer_axles(
             p.middle = [Some(b), Some(a)];
         }
     }
+    if let ([Some(m), None], true) = (p.middle, evenly_spaced(&p)) {
+        let far = |end: &Circle, side: f64| {
+            cands
+                .iter()
+                .filter(|c| in_line(c) && (c.cx - end.cx) * side > 0.6 * wb)
+                .min_by(|a, b| ((a.cx - end.cx) * side).total_cmp(&((b.cx - end.cx) * side)))
+                .copied()
+        };
+        let big_enough = |l: &Circle, r: &Circle| {
+            0.5 * (l.r + r.r) / (r.cx - l.cx).hypot(r.cy - l.cy) >= 0.6 * radius_range[0]
+        };
+        let fits = |l: &Circle, r: &Circle| big_enough(l, r) && accept(l, r);
+        if let Some(c) = far(&p.left, -1.0).filter(|c| fits(c, &p.right)) {
+            p.middle = [Some(p.left), Some(m)];
+            p.left = c;
+        } else if let Some(c) = far(&p.right, 1.0).filter(|c| fits(&p.left, c)) {
+            p.middle = [Some(m), Some(p.right)];
+            p.right = c;
+        }
+    }
     p
+}
+
+/// Whether a pair and its middle axle stand at even gaps (the larger
+/// within [`AXLE_GROUP_EVEN`] × the smaller): a bunched group of axles,
+/// no one of them alone.
+fn evenly_spaced(p: &WheelPair) -> bool {
+    let Some(m) = p.middle[0] else {
+        return false;
+    };
+    let (a, b) = (m.cx - p.left.cx, p.right.cx - m.cx);
+    a.max(b) <= AXLE_GROUP_EVEN * a.min(b)
 }
 
 /// Edge pixels beyond each wheel of a pair, away from the other: in the
@@ -505,13 +557,13 @@ mod tests {
             score: 0.8,
             middle: [None, None],
         };
-        let all = outer_axles(&cands, pair, &|_, _| true);
+        let all = outer_axles(&cands, pair, [0.07, 0.16], &|_, _| true);
         assert_eq!((all.left.cx, all.right.cx), (200.0, 1050.0));
         assert_eq!(all.middle, [Some(cands[1]), None]);
         // The wheel 650 px on (beyond 0.6 wheelbases) is the next
         // vehicle's, and one the caller refuses is not taken either.
         assert!(all.right.cx < 1700.0);
-        let refused = outer_axles(&cands, pair, &|_, r| r.cx < 1000.0);
+        let refused = outer_axles(&cands, pair, [0.07, 0.16], &|_, r| r.cx < 1000.0);
         assert_eq!(refused.right.cx, 800.0);
         assert_eq!(refused.middle, [None, None]);
         // Too small to be the same lorry's tyre.
@@ -521,6 +573,79 @@ mod tests {
             right: small[1],
             ..pair
         };
-        assert_eq!(outer_axles(&small, p2, &|_, _| true).right.cx, 800.0);
+        assert_eq!(
+            outer_axles(&small, p2, [0.07, 0.16], &|_, _| true).right.cx,
+            800.0
+        );
+    }
+
+    #[test]
+    fn a_rear_axle_group_is_widened_to_the_cab_axle_far_ahead() {
+        let c = |cx: f64, r: f64| Circle {
+            cx,
+            cy: 600.0,
+            r,
+            score: 0.8,
+        };
+        // A lorry's rear tridem at 780, 1030 and 1330, found by its rims
+        // (r 63), and its cab's front axle 500 px ahead, found by its
+        // tyre (r 90), the size of the rims' tyres.
+        let cands = [
+            c(280.0, 90.0),
+            c(780.0, 63.0),
+            c(780.0, 90.0),
+            c(1030.0, 65.0),
+            c(1330.0, 66.0),
+        ];
+        let pair = WheelPair {
+            left: cands[1],
+            right: cands[4],
+            score: 0.8,
+            middle: [None, None],
+        };
+        let p = outer_axles(&cands, pair, [0.08, 0.16], &|_, _| true);
+        assert_eq!((p.left.cx, p.right.cx), (280.0, 1330.0));
+        assert_eq!(
+            p.middle.map(|m| m.map(|m| m.cx)),
+            [Some(780.0), Some(1030.0)]
+        );
+        // A lone axle ahead of two bunched ones is no group: the wheel far
+        // behind them is the next vehicle's.
+        let uneven = [
+            c(280.0, 63.0),
+            c(1030.0, 63.0),
+            c(1330.0, 63.0),
+            c(2100.0, 63.0),
+        ];
+        let p = outer_axles(
+            &uneven,
+            WheelPair {
+                left: uneven[0],
+                right: uneven[2],
+                ..pair
+            },
+            [0.08, 0.16],
+            &|_, _| true,
+        );
+        assert_eq!((p.left.cx, p.right.cx), (280.0, 1330.0));
+        // Nor is a wheel so far off that the tyres would be too small for
+        // the widened wheelbase.
+        let tiny = [
+            c(0.0, 63.0),
+            c(780.0, 63.0),
+            c(1030.0, 63.0),
+            c(1330.0, 63.0),
+        ];
+        let p = outer_axles(
+            &tiny,
+            WheelPair {
+                left: tiny[1],
+                right: tiny[3],
+                ..pair
+            },
+            [0.1, 0.16],
+            &|_, _| true,
+        );
+        assert_eq!(p.left.cx, 780.0);
     }
 }

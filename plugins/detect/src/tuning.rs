@@ -152,6 +152,15 @@ pub const FACING_COVERAGE: f64 = 0.5;
 /// docs/benchmarks.md, "Axles tell a lorry's front".
 pub const AXLE_GAP_RATIO: f64 = 1.2;
 
+/// Three axles whose two gaps are within this ratio of each other are one
+/// bunched group (a lorry's rear tridem, a tandem and its lift axle), so
+/// the pair they were found as lacks its front axle, which may stand much
+/// farther off under the cab (`hough::outer_axles`). The synthetic lorries'
+/// rear axles are 0.24–0.3 wheelbases apart (ratio up to 1.25); a real
+/// 8x4's rear tandem is 1.35 m and the gap ahead of it 3–4 m (ratio over
+/// 2). Value and sweep: see docs/benchmarks.md, "A lorry's cab axle".
+pub const AXLE_GROUP_EVEN: f64 = 1.5;
+
 /// When the two facings' summed costs differ by less than this (relative),
 /// the templates' roof-top cue decides instead (`detect::facing`). The
 /// real set's cartoon saloon, nearly symmetric, differs by 0.014 and

@@ -82,6 +82,12 @@ fn score(
         (Some(a), Some(b)) => dist(a, b),
         _ => width,
     };
+    // KPXY's x runs from the truth's front to its rear, so tallies over
+    // pictures facing either way add up.
+    let rearward = match (xy(&kps["front_tip"]["xy"]), xy(&kps["rear_tip"]["xy"])) {
+        (Some(a), Some(b)) if b[0] < a[0] => -1.0,
+        _ => 1.0,
+    };
     let mut ke = vec![];
     let mut detail = Vec::new();
     for (k, v) in kps.as_object().into_iter().flatten() {
@@ -91,7 +97,7 @@ fn score(
             detail.push(format!("{k} {e:.1}"));
             if std::env::var_os("RESTYLE_EVAL_KP_XY").is_some() {
                 let d = back(*d);
-                let ax = (d[0] - t[0]) / length * 100.0;
+                let ax = rearward * (d[0] - t[0]) / length * 100.0;
                 let ay = (d[1] - t[1]) / length * 100.0;
                 eprintln!("KPXY\t{k}\t{ax:.2}\t{ay:.2}");
             }
@@ -188,8 +194,9 @@ options:
                        curve confidences
   -h, --help           this text
 
-With RESTYLE_EVAL_KP_XY=1 set, each key point's signed x and y error (% of
-length) goes to stderr as a tab-separated KPXY line, for tallies by key point.
+With RESTYLE_EVAL_KP_XY=1 set, each key point's signed x error (positive
+towards the truth's rear) and y error (positive down), in % of length, goes
+to stderr as a tab-separated KPXY line, for tallies by key point.
 
 synth: draws N synthetic side views (default 300) from seed S (default 1)
 into DIR with exact ground truth; --max-width caps their width.
