@@ -1647,6 +1647,29 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_broad_hump_around_a_tyre_is_not_the_tyre() {
+        // Each wheel: its tyre at 60 px, sharp, and around it from 68 to
+        // 110 px a blurred shadow's edges, densest at 88 and thinning out
+        // slowly either side: a broad hump that peaks, larger than the
+        // tyre, and the largest pair would take it.
+        let (l, r) = ([150.0, 30.0], [400.0, 30.0]);
+        let mut edges = Edges::blank(560, 160);
+        for c in [l, r] {
+            sparse_ring(&mut edges, c, 60.0, 1);
+            for rr in 68..=110 {
+                let d = (rr as f64 - 88.0) / 14.0;
+                let step = (20.0 * (0.5 * d * d).exp()).round() as usize;
+                sparse_ring(&mut edges, c, rr as f64, step);
+            }
+        }
+        let circle = |c: [f64; 2]| ring_circle(c, 55.0);
+        let found = tyre_radii(&edges, circle(l));
+        assert!(found.iter().all(|&x| x < 66), "{found:?}");
+        let (a, b) = tyres_of(&edges, circle(l), circle(r));
+        assert_both_near(a, b, 60.0);
+    }
+
+    #[test]
     fn a_weak_ring_just_outside_a_tyre_is_not_the_tyre() {
         // Each wheel: its tyre at 80 px and, 12 % out, a sparse ring
         // (grass or a shadow rippling the profile). The

@@ -425,6 +425,17 @@ pub const MIN_SIDE: u32 = 16;
 /// a partner), at 0.25 one.
 pub const TYRE_FLOOR: f64 = 0.25;
 
+/// A tyre candidate larger than the largest sharp one is dropped unless
+/// it is sharp too: its lower-half support at least this many times the
+/// mean support 6–9 px away on its quieter side ([`crate::tyres`]). A tyre's
+/// outline is one sharp ring, while a blurred ground shadow or wheel well
+/// around it makes a broad hump whose top also passes for a peak (a
+/// synthetic estate's tyres grown 126 % too large). Where no ring is
+/// sharp (a tyre in grass), the candidates stay as they were: asked of
+/// every candidate, the rule left the orchard photo's tyres none. Value and sweep:
+/// see docs/benchmarks.md, "A tyre stands out of its surroundings".
+pub const TYRE_PROMINENCE: f64 = 2.0;
+
 /// The red-lamp facing cue ([`crate::facing::lamp_vote`]): a pixel is red
 /// when its red channel is at least `LAMP_FLOOR` (of 1) and `LAMP_RED` of
 /// it above both other channels; an end votes with at least `LAMP_MIN`

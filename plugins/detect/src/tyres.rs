@@ -10,7 +10,7 @@ use crate::hough::{self, Circle};
 use crate::raster::Rgbf;
 use crate::tuning::{
     RIM_DARKER, RUBBER_END, TYRE_BELOW, TYRE_FLANK, TYRE_FLANK_SHARE, TYRE_FLOOR, TYRE_NEAR,
-    TYRE_RATIO, TYRE_WEAKER,
+    TYRE_PROMINENCE, TYRE_RATIO, TYRE_WEAKER,
 };
 
 /// Both wheels grown to their tyres (`tyre_radii`, a test helper). A car's two tyres
@@ -128,6 +128,31 @@ impl Profile {
         (1..=3).all(|k| v >= self.support(rho + k) && v >= self.support(rho.saturating_sub(k)))
     }
 
+    /// Whether the support at `rho` stands out of its surroundings: at
+    /// least [`TYRE_PROMINENCE`] × the mean support 6–9 px away on the
+    /// quieter side. A tyre's outline is one sharp ring (another ring
+    /// beside it, a rim's or an arch's, raises one side only); the broad
+    /// hump of a blurred ground shadow or wheel well around a tyre is
+    /// raised on both, and peaks somewhere too.
+    fn prominent(&self, rho: usize) -> bool {
+        let side = |r: &mut dyn Iterator<Item = usize>| {
+            let v: Vec<f64> = r
+                .filter(|&r| r >= self.lo && r < self.hi)
+                .map(|r| self.support(r))
+                .collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let inner = side(&mut (6..=9).filter_map(|k| rho.checked_sub(k)));
+        let outer = side(&mut (6..=9).map(|k| rho + k));
+        // At the end of the radii searched one side is unseen: the ring
+        // may stand out there, and counts as sharp.
+        let quiet = match (inner, outer) {
+            (Some(a), Some(b)) => a.min(b),
+            _ => 0.0,
+        };
+        self.support(rho) >= TYRE_PROMINENCE * quiet
+    }
+
     /// The candidates (as `tyre_radii` lists them).
     fn candidates(&self, c: Circle) -> Vec<usize> {
         let (lo, hi) = (self.lo, self.hi);
@@ -159,6 +184,12 @@ impl Profile {
                     && self.support(a) < TYRE_WEAKER * self.support(b)
             })
         });
+        // Humps outside the largest sharp ring are the shadow or the well
+        // around a tyre; where no ring is sharp (a tyre in grass), all
+        // stay.
+        if let Some(&sharp) = radii.iter().find(|&&r| self.prominent(r)) {
+            radii.retain(|&r| r <= sharp || self.prominent(r));
+        }
         if radii.is_empty() {
             radii.push(c.r as usize);
         }
