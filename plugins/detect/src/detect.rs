@@ -741,6 +741,7 @@ fn conclude(
     let work = shared.work;
     let polys = crate::place::registered(template, &best.frame, &best.deformation);
     crate::place::to_corners(template, index, &mut best.traced, &polys, &best.frame);
+    crate::place::to_sill(template, index, &mut best.traced, &best.frame);
     dbg.registration(&work.rgb, index, template, &best.frame, &best.deformation);
 
     host.progress(0.9, "fitting Béziers");

@@ -10,7 +10,9 @@ use crate::frame::Frame;
 use crate::height::{glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
-use crate::tuning::{ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN};
+use crate::tuning::{
+    ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, SILL_CLEAR, SILL_SHARE,
+};
 
 /// One placement of the template and what it found.
 pub(crate) struct Fit {
@@ -326,6 +328,76 @@ fn keep_below(
         let again = select::trace(index, &poly, half, frame.axis(c.constraints.orientation));
         if again.coverage >= crate::tuning::MIN_CURVE_COVERAGE && again.points.len() >= 2 {
             redone.push((k, again));
+        }
+    }
+    replace(traced, redone);
+}
+
+/// A line held below another ([`Constraints::below`]: the belt below the
+/// roof) is the first line of edges under the gap: the highest run traced
+/// in the band from the gap down to [`SILL_CLEAR`] above the line's own
+/// trace, where it covers at least [`SILL_SHARE`] of what that trace did.
+/// The band traced first takes the longest run, which on a painted car
+/// is often the reflection or the crease along the doors below the
+/// windows, while the belt is the windows' lower edge. The line's
+/// coverage is kept, so the choice of template does not change.
+///
+/// [`Constraints::below`]: restyle_sdk::template::Constraints::below
+pub(crate) fn to_sill(
+    template: &Template,
+    index: &PointIndex,
+    traced: &mut [(usize, select::Traced)],
+    frame: &Frame,
+) {
+    let scale = frame.scale();
+    let down = frame.axis(Orientation::Vertical).expect("a vertical axis");
+    let depth = |pts: &[[f64; 2]]| {
+        pts.iter()
+            .map(|p| p[0] * down[0] + p[1] * down[1])
+            .sum::<f64>()
+            / pts.len().max(1) as f64
+    };
+    let mut redone = Vec::new();
+    for (k, (ci, t)) in traced.iter().enumerate() {
+        let c = &template.curves[*ci];
+        let Some(b) = &c.constraints.below else {
+            continue;
+        };
+        let Some((_, above)) = traced
+            .iter()
+            .find(|(a, _)| template.curves[*a].label == b.curve)
+        else {
+            continue;
+        };
+        if above.coverage < crate::tuning::MIN_CURVE_COVERAGE
+            || above.points.is_empty()
+            || t.points.len() < 2
+            || t.coverage < crate::tuning::MIN_CURVE_COVERAGE
+        {
+            continue;
+        }
+        let (top, here) = (depth(&above.points), depth(&t.points));
+        let (from, to) = (top + b.gap * scale, here - SILL_CLEAR * scale);
+        // Too narrow a band to hold another line.
+        if to - from < 0.02 * scale {
+            continue;
+        }
+        let half = 0.5 * (to - from);
+        let shift = from + half - here;
+        let poly: Vec<[f64; 2]> = t
+            .points
+            .iter()
+            .map(|p| [p[0] + shift * down[0], p[1] + shift * down[1]])
+            .collect();
+        let again = select::trace(index, &poly, half, frame.axis(c.constraints.orientation));
+        if again.coverage >= SILL_SHARE * t.coverage && again.points.len() >= 2 {
+            redone.push((
+                k,
+                select::Traced {
+                    coverage: t.coverage,
+                    ..again
+                },
+            ));
         }
     }
     replace(traced, redone);
@@ -648,6 +720,42 @@ mod tests {
         assert!((belt_y(115.0) - 180.0).abs() < 1.0, "{}", belt_y(115.0));
         // Already 0.2 wheelbases under it: left alone.
         assert!((belt_y(180.0) - 180.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_belt_on_a_reflection_below_the_windows_moves_up_to_their_edge() {
+        let template = roof_and_belt();
+        let frame = Frame::affine([0.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
+        // The roof at 100; the windows' lower edge at 150 over their
+        // length (x 60–340); a reflection along the whole side at 190.
+        let line = |y: f64, x: std::ops::Range<u32>| {
+            x.map(move |x| EdgePoint {
+                pos: [x as f64 + 0.5, y],
+                tangent: [1.0, 0.0],
+            })
+        };
+        let belt_y = |sill: std::ops::Range<u32>| {
+            let points = line(100.0, 0..400)
+                .chain(line(150.0, sill))
+                .chain(line(190.0, 0..400))
+                .collect();
+            let index = PointIndex::new(points, 400.0, 300.0);
+            let mut traced = vec![(0, traced_at(100.0)), (1, traced_at(190.0))];
+            to_sill(&template, &index, &mut traced, &frame);
+            assert_eq!(
+                traced[1].1.coverage, 1.0,
+                "the first trace's coverage is kept"
+            );
+            let p = &traced[1].1.points;
+            p.iter().map(|q| q[1]).sum::<f64>() / p.len() as f64
+        };
+        assert!((belt_y(60..340) - 150.0).abs() < 1.0, "{}", belt_y(60..340));
+        // A short run up there (a mirror's edge) is not the belt.
+        assert!(
+            (belt_y(180..240) - 190.0).abs() < 1e-9,
+            "{}",
+            belt_y(180..240)
+        );
     }
 
     /// A windshield, a roof and a rear window meeting at key points; the

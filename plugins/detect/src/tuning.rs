@@ -534,3 +534,14 @@ pub const HEADLAMP_DARK: f32 = 0.2;
 /// lie within 0.6 % of it; the car templates' nearest, the arch tops and
 /// rocker ends, 14 % and more outside).
 pub const ON_TYRE: f64 = 0.03;
+
+/// A belt (a line held below another, `place::to_sill`) is traced again
+/// above its first trace, from its gap below the roof down to this far
+/// (wheelbases) above the first trace, clear of the edge it already
+/// holds. The first value tried, not swept.
+pub const SILL_CLEAR: f64 = 0.025;
+
+/// The share of the first trace's coverage the higher run must have to
+/// be the belt instead (`place::to_sill`). Value and sweep: see
+/// docs/benchmarks.md, "The belt is the windows' lower edge".
+pub const SILL_SHARE: f64 = 0.6;
