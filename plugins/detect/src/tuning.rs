@@ -158,7 +158,10 @@ pub const AXLE_GAP_RATIO: f64 = 1.2;
 /// farther off under the cab (`hough::outer_axles`). The synthetic lorries'
 /// rear axles are 0.24–0.3 wheelbases apart (ratio up to 1.25); a real
 /// 8x4's rear tandem is 1.35 m and the gap ahead of it 3–4 m (ratio over
-/// 2). Value and sweep: see docs/benchmarks.md, "A lorry's cab axle".
+/// 2). At 1.25, 1.5 and 2 the three sets gave identical results (seed 1
+/// wheels 249 of 279, seed 2 222 of 253, real 6 of 6; 2026-12-22). See
+/// docs/benchmarks.md, "A lorry's cab axle, a tyre that stands out, the
+/// belt at the windows".
 pub const AXLE_GROUP_EVEN: f64 = 1.5;
 
 /// When the two facings' summed costs differ by less than this (relative),
@@ -432,8 +435,13 @@ pub const TYRE_FLOOR: f64 = 0.25;
 /// around it makes a broad hump whose top also passes for a peak (a
 /// synthetic estate's tyres grown 126 % too large). Where no ring is
 /// sharp (a tyre in grass), the candidates stay as they were: asked of
-/// every candidate, the rule left the orchard photo's tyres none. Value and sweep:
-/// see docs/benchmarks.md, "A tyre stands out of its surroundings".
+/// every candidate, the rule left the orchard photo's tyres none. Off /
+/// 1.5 / 2 / 3, both wheels within the targets: seed 2 222 / 222 / 224 /
+/// 226 of 253, seed 1 249 of 279 and the real set 6 of 6 at each; seed 2
+/// belts 143 / 143 / 143 / 142 (2026-12-22, with the belt step). 3 looks
+/// better still; 2 was kept, the value the full tests had run on. See
+/// docs/benchmarks.md, "A lorry's cab axle, a tyre that stands out, the
+/// belt at the windows".
 pub const TYRE_PROMINENCE: f64 = 2.0;
 
 /// The red-lamp facing cue ([`crate::facing::lamp_vote`]): a pixel is red
@@ -542,6 +550,9 @@ pub const ON_TYRE: f64 = 0.03;
 pub const SILL_CLEAR: f64 = 0.025;
 
 /// The share of the first trace's coverage the higher run must have to
-/// be the belt instead (`place::to_sill`). Value and sweep: see
-/// docs/benchmarks.md, "The belt is the windows' lower edge".
+/// be the belt instead (`place::to_sill`). The first value tried; at 0.4
+/// / 0.6 / 0.8 belts within 1.5 % L were 162 / 162 / 160 of 230 (seed 1)
+/// and 144 / 143 / 139 of 207 (seed 2), the real set 3 of 6 at each
+/// (2026-12-22, `TYRE_PROMINENCE` 1.5). See docs/benchmarks.md, "A
+/// lorry's cab axle, a tyre that stands out, the belt at the windows".
 pub const SILL_SHARE: f64 = 0.6;
