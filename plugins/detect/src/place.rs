@@ -289,43 +289,21 @@ fn keep_below(
     frame: &Frame,
 ) {
     let scale = frame.scale();
-    let down = frame.axis(Orientation::Vertical).expect("a vertical axis");
-    let depth = |pts: &[[f64; 2]]| {
-        pts.iter()
-            .map(|p| p[0] * down[0] + p[1] * down[1])
-            .sum::<f64>()
-            / pts.len().max(1) as f64
-    };
     let mut redone = Vec::new();
-    for (k, (ci, t)) in traced.iter().enumerate() {
-        let c = &template.curves[*ci];
-        let Some(b) = &c.constraints.below else {
-            continue;
-        };
-        let Some((_, above)) = traced
-            .iter()
-            .find(|(a, _)| template.curves[*a].label == b.curve)
-        else {
-            continue;
-        };
-        if above.coverage < crate::tuning::MIN_CURVE_COVERAGE
-            || above.points.is_empty()
-            || t.points.len() < 2
-        {
-            continue;
-        }
-        let (top, here) = (depth(&above.points), depth(&t.points));
+    for (k, b, top, here) in held_below(template, traced, frame) {
         if here - top >= b.gap * scale {
             continue;
         }
         let half = 0.5 * b.reach * scale;
-        let shift = top + b.gap * scale + half - here;
-        let poly: Vec<[f64; 2]> = t
-            .points
-            .iter()
-            .map(|p| [p[0] + shift * down[0], p[1] + shift * down[1]])
-            .collect();
-        let again = select::trace(index, &poly, half, frame.axis(c.constraints.orientation));
+        let c = &template.curves[traced[k].0];
+        let again = traced_shifted(
+            index,
+            &traced[k].1,
+            top + b.gap * scale + half - here,
+            half,
+            frame,
+            c,
+        );
         if again.coverage >= crate::tuning::MIN_CURVE_COVERAGE && again.points.len() >= 2 {
             redone.push((k, again));
         }
@@ -350,46 +328,20 @@ pub(crate) fn to_sill(
     frame: &Frame,
 ) {
     let scale = frame.scale();
-    let down = frame.axis(Orientation::Vertical).expect("a vertical axis");
-    let depth = |pts: &[[f64; 2]]| {
-        pts.iter()
-            .map(|p| p[0] * down[0] + p[1] * down[1])
-            .sum::<f64>()
-            / pts.len().max(1) as f64
-    };
     let mut redone = Vec::new();
-    for (k, (ci, t)) in traced.iter().enumerate() {
-        let c = &template.curves[*ci];
-        let Some(b) = &c.constraints.below else {
-            continue;
-        };
-        let Some((_, above)) = traced
-            .iter()
-            .find(|(a, _)| template.curves[*a].label == b.curve)
-        else {
-            continue;
-        };
-        if above.coverage < crate::tuning::MIN_CURVE_COVERAGE
-            || above.points.is_empty()
-            || t.points.len() < 2
-            || t.coverage < crate::tuning::MIN_CURVE_COVERAGE
-        {
+    for (k, b, top, here) in held_below(template, traced, frame) {
+        let t = &traced[k].1;
+        if t.coverage < crate::tuning::MIN_CURVE_COVERAGE {
             continue;
         }
-        let (top, here) = (depth(&above.points), depth(&t.points));
         let (from, to) = (top + b.gap * scale, here - SILL_CLEAR * scale);
         // Too narrow a band to hold another line.
         if to - from < 0.02 * scale {
             continue;
         }
         let half = 0.5 * (to - from);
-        let shift = from + half - here;
-        let poly: Vec<[f64; 2]> = t
-            .points
-            .iter()
-            .map(|p| [p[0] + shift * down[0], p[1] + shift * down[1]])
-            .collect();
-        let again = select::trace(index, &poly, half, frame.axis(c.constraints.orientation));
+        let c = &template.curves[traced[k].0];
+        let again = traced_shifted(index, t, from + half - here, half, frame, c);
         if again.coverage >= SILL_SHARE * t.coverage && again.points.len() >= 2 {
             redone.push((
                 k,
@@ -401,6 +353,65 @@ pub(crate) fn to_sill(
         }
     }
     replace(traced, redone);
+}
+
+/// The traced curves held below another ([`Constraints::below`]) whose
+/// curve above was found: each one's index in `traced`, its `below`, and
+/// the mean depths (along the frame's y axis) of the curve above and of
+/// itself.
+///
+/// [`Constraints::below`]: restyle_sdk::template::Constraints::below
+fn held_below<'t>(
+    template: &'t Template,
+    traced: &[(usize, select::Traced)],
+    frame: &Frame,
+) -> Vec<(usize, &'t restyle_sdk::template::Below, f64, f64)> {
+    let down = frame.axis(Orientation::Vertical).expect("a vertical axis");
+    let depth = |pts: &[[f64; 2]]| {
+        pts.iter()
+            .map(|p| p[0] * down[0] + p[1] * down[1])
+            .sum::<f64>()
+            / pts.len().max(1) as f64
+    };
+    let mut out = Vec::new();
+    for (k, (ci, t)) in traced.iter().enumerate() {
+        let Some(b) = &template.curves[*ci].constraints.below else {
+            continue;
+        };
+        let Some((_, above)) = traced
+            .iter()
+            .find(|(a, _)| template.curves[*a].label == b.curve)
+        else {
+            continue;
+        };
+        if above.coverage < crate::tuning::MIN_CURVE_COVERAGE
+            || above.points.is_empty()
+            || t.points.len() < 2
+        {
+            continue;
+        }
+        out.push((k, b, depth(&above.points), depth(&t.points)));
+    }
+    out
+}
+
+/// `t` traced again `shift` px down the frame's y axis, in a band `half`
+/// wide either side, along `c`'s orientation.
+fn traced_shifted(
+    index: &PointIndex,
+    t: &select::Traced,
+    shift: f64,
+    half: f64,
+    frame: &Frame,
+    c: &restyle_sdk::template::TemplateCurve,
+) -> select::Traced {
+    let down = frame.axis(Orientation::Vertical).expect("a vertical axis");
+    let poly: Vec<[f64; 2]> = t
+        .points
+        .iter()
+        .map(|p| [p[0] + shift * down[0], p[1] + shift * down[1]])
+        .collect();
+    select::trace(index, &poly, half, frame.axis(c.constraints.orientation))
 }
 
 /// Each template curve placed by `frame` and bent by `deformation`, as a
