@@ -610,7 +610,8 @@ mod tests {
             [Some(780.0), Some(1030.0)]
         );
         // A lone axle ahead of two bunched ones is no group: the wheel far
-        // behind them is the next vehicle's.
+        // behind them is the next vehicle's, though its tyre would pass
+        // the size bar of a template with small wheels.
         let uneven = [
             c(280.0, 63.0),
             c(1030.0, 63.0),
@@ -624,7 +625,7 @@ mod tests {
                 right: uneven[2],
                 ..pair
             },
-            [0.08, 0.16],
+            [0.05, 0.16],
             &|_, _| true,
         );
         assert_eq!((p.left.cx, p.right.cx), (280.0, 1330.0));
