@@ -27,7 +27,9 @@
 //!    points.
 //! 6. [`select`]: per template curve, the edge run inside its search band
 //!    with the largest coverage (a dynamic programme over stations and
-//!    offsets).
+//!    offsets); on the chosen placement, lines end at their corners and the
+//!    belt lies on the windows' lower edge ([`place`]) and runs to the
+//!    glass's ends ([`glass`]).
 //! 7. [`fit`]: least-squares cubic Bézier chains.
 //!
 //! [`mod@detect`] strings the stages together — stages 1–4 once, 5–7 per
@@ -46,6 +48,7 @@ pub mod edges;
 pub mod facing;
 pub mod fit;
 pub mod frame;
+pub mod glass;
 pub mod height;
 pub mod hough;
 pub mod place;

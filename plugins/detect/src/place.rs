@@ -11,7 +11,7 @@ use crate::height::{glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 use crate::tuning::{
-    ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, SILL_CLEAR, SILL_SHARE,
+    ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, SILL_CLEAR, SILL_FOUND, SILL_SHARE,
 };
 
 /// One placement of the template and what it found.
@@ -319,6 +319,8 @@ fn keep_below(
 /// is often the reflection or the crease along the doors below the
 /// windows, while the belt is the windows' lower edge. The line's
 /// coverage is kept, so the choice of template does not change.
+/// A line not found where it was placed is looked for first
+/// ([`sill_of_missing`]).
 ///
 /// [`Constraints::below`]: restyle_sdk::template::Constraints::below
 pub(crate) fn to_sill(
@@ -327,10 +329,12 @@ pub(crate) fn to_sill(
     traced: &mut [(usize, select::Traced)],
     frame: &Frame,
 ) {
+    sill_of_missing(template, index, traced, frame);
     let scale = frame.scale();
     let mut redone = Vec::new();
     for (k, b, top, here) in held_below(template, traced, frame) {
         let t = &traced[k].1;
+        let c = &template.curves[traced[k].0];
         if t.coverage < crate::tuning::MIN_CURVE_COVERAGE {
             continue;
         }
@@ -340,7 +344,6 @@ pub(crate) fn to_sill(
             continue;
         }
         let half = 0.5 * (to - from);
-        let c = &template.curves[traced[k].0];
         let again = traced_shifted(index, t, from + half - here, half, frame, c);
         if again.coverage >= SILL_SHARE * t.coverage && again.points.len() >= 2 {
             redone.push((
@@ -350,6 +353,41 @@ pub(crate) fn to_sill(
                     ..again
                 },
             ));
+        }
+    }
+    replace(traced, redone);
+}
+
+/// A line held below another that was not found where it was placed (a
+/// van's tall glass puts its sill far below the hatchback's belt) is
+/// looked for between the gap under the line above and as far below the
+/// placed line as that is below the line above; the run found there, with
+/// its own coverage, where that is at least [`SILL_FOUND`].
+fn sill_of_missing(
+    template: &Template,
+    index: &PointIndex,
+    traced: &mut [(usize, select::Traced)],
+    frame: &Frame,
+) {
+    let scale = frame.scale();
+    let mut redone = Vec::new();
+    for (k, b, top, here) in held_below(template, traced, frame) {
+        let t = &traced[k].1;
+        let c = &template.curves[traced[k].0];
+        if t.coverage >= crate::tuning::MIN_CURVE_COVERAGE {
+            continue;
+        }
+        let (from, to) = (
+            top + b.gap * scale,
+            here + (here - top).max(c.constraints.search * scale),
+        );
+        if to - from < 0.02 * scale {
+            continue;
+        }
+        let half = 0.5 * (to - from);
+        let again = traced_shifted(index, t, from + half - here, half, frame, c);
+        if again.coverage >= SILL_FOUND && again.points.len() >= 2 {
+            redone.push((k, again));
         }
     }
     replace(traced, redone);
@@ -766,6 +804,45 @@ mod tests {
             (belt_y(180..240) - 190.0).abs() < 1e-9,
             "{}",
             belt_y(180..240)
+        );
+    }
+
+    #[test]
+    fn a_belt_not_found_where_placed_is_found_on_the_tall_glass_below() {
+        let template = roof_and_belt();
+        let frame = Frame::affine([0.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
+        // The roof at 100; the belt placed at 160 on no edge at all.
+        let found = |sill: f64| {
+            let points = (0..400)
+                .flat_map(|x| {
+                    [100.0, sill].map(|y| EdgePoint {
+                        pos: [x as f64 + 0.5, y],
+                        tangent: [1.0, 0.0],
+                    })
+                })
+                .collect();
+            let index = PointIndex::new(points, 400.0, 400.0);
+            let lost = select::Traced {
+                coverage: 0.0,
+                backed: vec![false; 100],
+                ..traced_at(160.0)
+            };
+            let mut traced = vec![(0, traced_at(100.0)), (1, lost)];
+            to_sill(&template, &index, &mut traced, &frame);
+            let t = &traced[1].1;
+            let y = t.points.iter().map(|q| q[1]).sum::<f64>() / t.points.len() as f64;
+            (t.coverage, y)
+        };
+        // A van's sill 50 px under the placed belt: found, with its own
+        // coverage.
+        let (coverage, y) = found(210.0);
+        assert!(coverage > 0.9 && (y - 210.0).abs() < 1.0, "{coverage} {y}");
+        // An edge farther below than the placed belt is below the roof
+        // (a rocker) is not the belt.
+        let (coverage, y) = found(300.0);
+        assert!(
+            coverage == 0.0 && (y - 160.0).abs() < 1e-9,
+            "{coverage} {y}"
         );
     }
 

@@ -556,3 +556,47 @@ pub const SILL_CLEAR: f64 = 0.025;
 /// (2026-12-22, `TYRE_PROMINENCE` 1.5). See docs/benchmarks.md, "A
 /// lorry's cab axle, a tyre that stands out, the belt at the windows".
 pub const SILL_SHARE: f64 = 0.6;
+
+/// A line held below another that was not found where it was placed is
+/// looked for again between the gap under the line above and as far below
+/// the placed line as that is below the line above
+/// (`place::sill_of_missing`); the run found there is the line where it
+/// covers at least this share of its stations. Chosen before any run (twice
+/// the share under which a line is not found, [`MIN_CURVE_COVERAGE`]).
+/// SENSITIVITY
+pub const SILL_FOUND: f64 = 0.4;
+
+/// The belt's ends at the glass (`glass::to_glass_ends`): each end of a
+/// line held below another is continued up to `GLASS_REACH` wheelbases
+/// along its end chord, traced in a band `GLASS_BAND` wheelbases either
+/// side, and runs on while the picture `GLASS_SIDE` wheelbases (at least
+/// 2 px) above and below it looks like the glass and paint at the line's
+/// middle: nearer its own side's colour than the other's, and within
+/// `GLASS_MATCH` of the two sides' difference. Where the sides differ by
+/// less than `GLASS_CONTRAST` (a line drawing), or the picture
+/// `GLASS_HIGH` wheelbases above the line's middle is not within
+/// `GLASS_MATCH` of just above it (a line under a reflection band, not
+/// under the glass), the line is left as traced.
+///
+/// REACH covers a bus's windows, which run on up to half a wheelbase past
+/// the hatchback template's belt; SIDE is 6–10 px at the working width,
+/// clear of an edge's blur; BAND, CONTRAST and HIGH were the first values
+/// tried and not swept. SIDE 0.006 instead of 0.012 gave the same line
+/// counts and worse key points (medians 1.47 / 1.79 % L against 1.39 /
+/// 1.70 on seeds 1 / 2). Without the HIGH test, belts within 1.5 % L were
+/// 160 / 137 against 162 / 144 (lines under a reflection band ran on to
+/// the car's ends). Edges alone where the colours do not differ (line
+/// drawings) gave key points 1.37 / 1.53 but belts 167 / 143 against 167 /
+/// 145 (2026-12-22, ninth session, docs/benchmarks.md "The belt runs to
+/// the glass's ends").
+pub const GLASS_REACH: f64 = 0.6;
+/// See [`GLASS_REACH`].
+pub const GLASS_BAND: f64 = 0.02;
+/// See [`GLASS_REACH`].
+pub const GLASS_SIDE: f64 = 0.012;
+/// See [`GLASS_REACH`] (RGB distance, colours in 0..1).
+pub const GLASS_CONTRAST: f32 = 0.08;
+/// See [`GLASS_REACH`].
+pub const GLASS_HIGH: f64 = 0.035;
+/// See [`GLASS_REACH`]. SENSITIVITY
+pub const GLASS_MATCH: f32 = 0.5;
