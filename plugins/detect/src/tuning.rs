@@ -563,7 +563,9 @@ pub const SILL_SHARE: f64 = 0.6;
 /// (`place::sill_of_missing`); the run found there is the line where it
 /// covers at least this share of its stations. Chosen before any run (twice
 /// the share under which a line is not found, [`MIN_CURVE_COVERAGE`]).
-/// SENSITIVITY
+/// At 0.25 / 0.4 / 0.6 every count was the same: belts within 1.5 % L 167
+/// of 230 (seed 1) and 145 of 207 (seed 2), the real set 3 of 6
+/// (2026-12-22, ninth session); the runs found there cover 0.9–1.
 pub const SILL_FOUND: f64 = 0.4;
 
 /// The belt's ends at the glass (`glass::to_glass_ends`): each end of a
@@ -598,5 +600,8 @@ pub const GLASS_SIDE: f64 = 0.012;
 pub const GLASS_CONTRAST: f32 = 0.08;
 /// See [`GLASS_REACH`].
 pub const GLASS_HIGH: f64 = 0.035;
-/// See [`GLASS_REACH`]. SENSITIVITY
+/// See [`GLASS_REACH`]. At 0.3 / 0.5 / 0.7: belts within 1.5 % L 167 / 167
+/// / 167 (seed 1) and 145 / 145 / 144 (seed 2), key point medians 1.47 /
+/// 1.39 / 1.37 and 1.70 / 1.63 / 1.63 % L, the real set the same at each
+/// (2026-12-22). The first value tried.
 pub const GLASS_MATCH: f32 = 0.5;
