@@ -39,6 +39,9 @@ struct Scores {
     keypoints: Option<f64>,
     /// Per key point, for `--verbose`.
     detail: Vec<String>,
+    /// Per key point, its signed error in % of the car's length: x
+    /// positive towards the truth's rear, y positive down (`--keypoints`).
+    signed: Vec<(String, [f64; 2])>,
     /// Mean distance of each of [`LINES`], % of the car's length.
     lines: [Option<f64>; 3],
     /// The wheels were found but front and rear swapped (the facing
@@ -90,15 +93,17 @@ fn score(
     };
     let mut ke = vec![];
     let mut detail = Vec::new();
+    let mut signed = Vec::new();
     for (k, v) in kps.as_object().into_iter().flatten() {
         if let (Some(t), Some(d)) = (xy(&v["xy"]), found.keypoints.get(k)) {
             let e = dist(t, back(*d)) / length * 100.0;
             ke.push(e);
             detail.push(format!("{k} {e:.1}"));
+            let d = back(*d);
+            let ax = rearward * (d[0] - t[0]) / length * 100.0;
+            let ay = (d[1] - t[1]) / length * 100.0;
+            signed.push((k.clone(), [ax, ay]));
             if std::env::var_os("RESTYLE_EVAL_KP_XY").is_some() {
-                let d = back(*d);
-                let ax = rearward * (d[0] - t[0]) / length * 100.0;
-                let ay = (d[1] - t[1]) / length * 100.0;
                 eprintln!("KPXY\t{k}\t{ax:.2}\t{ay:.2}");
             }
         }
@@ -129,6 +134,7 @@ fn score(
         radius: max(&re),
         keypoints: median(ke),
         detail,
+        signed,
         lines,
     }
 }
@@ -192,11 +198,13 @@ options:
   --debug OUT          write each stage's picture under OUT/NAME/
   --verbose            per picture: templates by confidence, key point errors,
                        curve confidences
+  --keypoints          per set, each key point's signed error by body kind
+                       (medians; x positive towards the rear, y down)
   -h, --help           this text
 
 With RESTYLE_EVAL_KP_XY=1 set, each key point's signed x error (positive
-towards the truth's rear) and y error (positive down), in % of length, goes
-to stderr as a tab-separated KPXY line, for tallies by key point.
+towards the truth's rear) and y error (positive down), in % of length, also
+goes to stderr as a tab-separated KPXY line, for tallies of one's own.
 
 synth: draws N synthetic side views (default 300) from seed S (default 1)
 into DIR with exact ground truth; --max-width caps their width.
@@ -212,7 +220,7 @@ fn main() {
         synth_command(&args[1..]);
         return;
     }
-    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--perturb] [--cues] [--only TEXT] [--group KIND|CONDITION]\n       detect-eval synth DIR [--count N] [--seed S] [--max-width PX]";
+    let usage = "usage: detect-eval DIR [DIR ...] [--debug OUT] [--template IDS|KIND] [--verbose] [--images] [--keypoints] [--perturb] [--cues] [--only TEXT] [--group KIND|CONDITION]\n       detect-eval synth DIR [--count N] [--seed S] [--max-width PX]";
     let valued = ["--debug", "--template", "--only", "--group"];
     let mut dirs: Vec<PathBuf> = Vec::new();
     let mut k = 0;
@@ -223,7 +231,15 @@ fn main() {
             continue;
         }
         if a.starts_with("--") {
-            if !["--verbose", "--images", "--perturb", "--cues"].contains(&a.as_str()) {
+            if ![
+                "--verbose",
+                "--images",
+                "--perturb",
+                "--cues",
+                "--keypoints",
+            ]
+            .contains(&a.as_str())
+            {
                 eprintln!("detect-eval: unknown option {a}\n{usage}");
                 std::process::exit(2);
             }
@@ -408,6 +424,9 @@ fn main() {
     }
     let per_image = args.iter().any(|a| a == "--images") || rows.len() <= 20;
     report::print(&rows, per_image, Options::default().min_confidence);
+    if args.iter().any(|a| a == "--keypoints") {
+        print!("{}", report::keypoint_tables(&rows));
+    }
     if per_image {
         println!();
         println!("stage times (ms):");

@@ -479,6 +479,58 @@ pub fn print(rows: &[Row], per_image: bool, threshold: f64) {
     }
 }
 
+/// `--keypoints`: per set, a table of each key point's signed error by
+/// body kind — the medians of x (positive towards the truth's rear) and y
+/// (positive down), in % of the car's length, and how many pictures — so
+/// an end that stops short on one kind of body shows as a sign, not only
+/// as a larger unsigned median.
+pub fn keypoint_tables(rows: &[Row]) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let mut sets: Vec<&str> = rows.iter().map(|r| r.set.as_str()).collect();
+    sets.dedup();
+    for set in sets {
+        let mut by: BTreeMap<&str, BTreeMap<&str, Vec<[f64; 2]>>> = BTreeMap::new();
+        for r in rows.iter().filter(|r| r.set == set) {
+            for (k, e) in &r.scores.signed {
+                by.entry(k.as_str())
+                    .or_default()
+                    .entry(r.kind.as_str())
+                    .or_default()
+                    .push(*e);
+            }
+        }
+        if by.is_empty() {
+            continue;
+        }
+        let mut kinds: Vec<&str> = by.values().flat_map(|m| m.keys().copied()).collect();
+        kinds.sort_unstable();
+        kinds.dedup();
+        let _ = write!(
+            out,
+            "\n### {set}: signed key point errors by body kind (median x / y in % L, x towards the rear, y down; pictures)\n\n| key point | {} |\n|---|{}\n",
+            kinds.join(" | "),
+            "---|".repeat(kinds.len())
+        );
+        for (k, m) in &by {
+            let cells: Vec<String> = kinds
+                .iter()
+                .map(|kind| match m.get(kind) {
+                    Some(v) => format!(
+                        "{} / {} ({})",
+                        fmt(median(v.iter().map(|e| e[0]).collect())),
+                        fmt(median(v.iter().map(|e| e[1]).collect())),
+                        v.len()
+                    ),
+                    None => "–".into(),
+                })
+                .collect();
+            let _ = writeln!(out, "| {k} | {} |", cells.join(" | "));
+        }
+    }
+    out
+}
+
 /// Thresholds tried against this run's confidences: at each, the vehicles
 /// under it, whose curves it would drop (with how many of their lines met
 /// the targets, known only where the run's own threshold kept the curves;
@@ -522,5 +574,48 @@ mod tests {
         assert_eq!(auc(&[(0.1, true), (0.8, false)]), Some(0.0));
         assert_eq!(auc(&[(0.5, true), (0.5, false)]), Some(0.5));
         assert_eq!(auc(&[(0.5, true)]), None);
+    }
+
+    #[test]
+    fn keypoint_tables_give_signed_medians_by_kind() {
+        let row = |kind: &str, x: f64| Row {
+            set: "synth".into(),
+            name: format!("{kind}.png"),
+            kind: kind.into(),
+            groups: Vec::new(),
+            eval: "full".into(),
+            template: "car".into(),
+            confidence: 0.5,
+            margin: None,
+            curves: 1,
+            scores: Scores {
+                wheels: true,
+                centre: Some(0.0),
+                radius: Some(0.0),
+                keypoints: Some(x.abs()),
+                detail: Vec::new(),
+                signed: vec![("belt_rear".into(), [x, 0.5])],
+                lines: [None; 3],
+                swapped: false,
+            },
+            expected: [true; 3],
+            ms: 1.0,
+            width: 100.0,
+            evidence: Vec::new(),
+            middle: (0, 0),
+            lamp: None,
+            headlamp: None,
+        };
+        let t = keypoint_tables(&[
+            row("van", -12.0),
+            row("van", -10.0),
+            row("van", 1.0),
+            row("sedan", 0.25),
+        ]);
+        assert!(t.contains("| key point | sedan | van |"), "{t}");
+        assert!(
+            t.contains("| belt_rear | 0.25 / 0.50 (1) | -10.00 / 0.50 (3) |"),
+            "{t}"
+        );
     }
 }
