@@ -289,26 +289,17 @@ fn keep_below(
     frame: &Frame,
 ) {
     let scale = frame.scale();
-    let mut redone = Vec::new();
-    for (k, b, top, here) in held_below(template, traced, frame) {
-        if here - top >= b.gap * scale {
-            continue;
-        }
-        let half = 0.5 * b.reach * scale;
-        let c = &template.curves[traced[k].0];
-        let again = traced_shifted(
-            index,
-            &traced[k].1,
-            top + b.gap * scale + half - here,
-            half,
-            frame,
-            c,
-        );
-        if again.coverage >= crate::tuning::MIN_CURVE_COVERAGE && again.points.len() >= 2 {
-            redone.push((k, again));
-        }
-    }
-    replace(traced, redone);
+    retrace_below(
+        template,
+        index,
+        traced,
+        frame,
+        |b, _, _, top, here| {
+            let from = top + b.gap * scale;
+            (here - top < b.gap * scale).then_some((from, from + b.reach * scale))
+        },
+        |_, again| (again.coverage >= crate::tuning::MIN_CURVE_COVERAGE).then_some(again),
+    );
 }
 
 /// A line held below another ([`Constraints::below`]: the belt below the
@@ -331,31 +322,24 @@ pub(crate) fn to_sill(
 ) {
     sill_of_missing(template, index, traced, frame);
     let scale = frame.scale();
-    let mut redone = Vec::new();
-    for (k, b, top, here) in held_below(template, traced, frame) {
-        let t = &traced[k].1;
-        let c = &template.curves[traced[k].0];
-        if t.coverage < crate::tuning::MIN_CURVE_COVERAGE {
-            continue;
-        }
-        let (from, to) = (top + b.gap * scale, here - SILL_CLEAR * scale);
-        // Too narrow a band to hold another line.
-        if to - from < 0.02 * scale {
-            continue;
-        }
-        let half = 0.5 * (to - from);
-        let again = traced_shifted(index, t, from + half - here, half, frame, c);
-        if again.coverage >= SILL_SHARE * t.coverage && again.points.len() >= 2 {
-            redone.push((
-                k,
-                select::Traced {
-                    coverage: t.coverage,
-                    ..again
-                },
-            ));
-        }
-    }
-    replace(traced, redone);
+    retrace_below(
+        template,
+        index,
+        traced,
+        frame,
+        |b, _, t, top, here| {
+            let (from, to) = (top + b.gap * scale, here - SILL_CLEAR * scale);
+            // Too narrow a band to hold another line.
+            (t.coverage >= crate::tuning::MIN_CURVE_COVERAGE && to - from >= 0.02 * scale)
+                .then_some((from, to))
+        },
+        |t, again| {
+            (again.coverage >= SILL_SHARE * t.coverage).then_some(select::Traced {
+                coverage: t.coverage,
+                ..again
+            })
+        },
+    );
 }
 
 /// A line held below another that was not found where it was placed (a
@@ -370,24 +354,57 @@ fn sill_of_missing(
     frame: &Frame,
 ) {
     let scale = frame.scale();
+    retrace_below(
+        template,
+        index,
+        traced,
+        frame,
+        |b, c, t, top, here| {
+            let (from, to) = (
+                top + b.gap * scale,
+                here + (here - top).max(c.constraints.search * scale),
+            );
+            (t.coverage < crate::tuning::MIN_CURVE_COVERAGE && to - from >= 0.02 * scale)
+                .then_some((from, to))
+        },
+        |_, again| (again.coverage >= SILL_FOUND).then_some(again),
+    );
+}
+
+/// Each traced curve held below another ([`held_below`]) for which `band`
+/// gives a band (its top and bottom depths along the frame's y axis, from
+/// the `below`, the template curve, the first trace and the depths of the
+/// curve above and of the curve itself) is traced again in that band, and
+/// replaced by what `keep` makes of the first trace and the new one (a
+/// new trace of fewer than two points is never kept).
+///
+/// [`Constraints::below`]: restyle_sdk::template::Constraints::below
+fn retrace_below(
+    template: &Template,
+    index: &PointIndex,
+    traced: &mut [(usize, select::Traced)],
+    frame: &Frame,
+    band: impl Fn(
+        &restyle_sdk::template::Below,
+        &restyle_sdk::template::TemplateCurve,
+        &select::Traced,
+        f64,
+        f64,
+    ) -> Option<(f64, f64)>,
+    keep: impl Fn(&select::Traced, select::Traced) -> Option<select::Traced>,
+) {
     let mut redone = Vec::new();
     for (k, b, top, here) in held_below(template, traced, frame) {
-        let t = &traced[k].1;
-        let c = &template.curves[traced[k].0];
-        if t.coverage >= crate::tuning::MIN_CURVE_COVERAGE {
+        let (t, c) = (&traced[k].1, &template.curves[traced[k].0]);
+        let Some((from, to)) = band(b, c, t, top, here) else {
             continue;
-        }
-        let (from, to) = (
-            top + b.gap * scale,
-            here + (here - top).max(c.constraints.search * scale),
-        );
-        if to - from < 0.02 * scale {
-            continue;
-        }
+        };
         let half = 0.5 * (to - from);
         let again = traced_shifted(index, t, from + half - here, half, frame, c);
-        if again.coverage >= SILL_FOUND && again.points.len() >= 2 {
-            redone.push((k, again));
+        if again.points.len() >= 2
+            && let Some(kept) = keep(t, again)
+        {
+            redone.push((k, kept));
         }
     }
     replace(traced, redone);
