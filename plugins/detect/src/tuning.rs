@@ -586,7 +586,7 @@ pub const SILL_FOUND: f64 = 0.4;
 /// tried and not swept. SIDE 0.006 instead of 0.012 gave the same line
 /// counts and worse key points (medians 1.47 / 1.79 % L against 1.39 /
 /// 1.70 on seeds 1 / 2). Without the HIGH test, belts within 1.5 % L were
-/// 160 / 137 against 162 / 144 (lines under a reflection band ran on to
+/// 161 / 138 against 162 / 144 (lines under a reflection band ran on to
 /// the car's ends). Edges alone where the colours do not differ (line
 /// drawings) gave key points 1.37 / 1.53 but belts 167 / 143 against 167 /
 /// 145 (2026-12-22, ninth session, docs/benchmarks.md "The belt runs to
