@@ -137,7 +137,8 @@ impl Sides {
     }
 
     /// Whether the picture at `p` looks like the line's own two sides:
-    /// above nearer the glass than the paint, below nearer the paint.
+    /// above nearer the glass than the paint, below nearer the paint, and
+    /// each within [`GLASS_MATCH`] of the two sides' difference of its own.
     fn holds(&self, rgb: &Rgbf, p: [f64; 2], down: [f64; 2], side: f64) -> bool {
         let at = |off: f64| sample(rgb, [p[0] + off * down[0], p[1] + off * down[1]]);
         match (at(-side), at(side)) {

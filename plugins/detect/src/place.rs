@@ -345,8 +345,9 @@ pub(crate) fn to_sill(
 /// A line held below another that was not found where it was placed (a
 /// van's tall glass puts its sill far below the hatchback's belt) is
 /// looked for between the gap under the line above and as far below the
-/// placed line as that is below the line above; the run found there, with
-/// its own coverage, where that is at least [`SILL_FOUND`].
+/// placed line as that is below the line above (at least the line's own
+/// search band); the run found there, with its own coverage, where that is
+/// at least [`SILL_FOUND`].
 fn sill_of_missing(
     template: &Template,
     index: &PointIndex,
@@ -377,8 +378,6 @@ fn sill_of_missing(
 /// curve above and of the curve itself) is traced again in that band, and
 /// replaced by what `keep` makes of the first trace and the new one (a
 /// new trace of fewer than two points is never kept).
-///
-/// [`Constraints::below`]: restyle_sdk::template::Constraints::below
 fn retrace_below(
     template: &Template,
     index: &PointIndex,

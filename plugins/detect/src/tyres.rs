@@ -184,11 +184,11 @@ impl Profile {
                     && self.support(a) < TYRE_WEAKER * self.support(b)
             })
         });
-        // Humps outside the largest sharp ring are the shadow or the well
-        // around a tyre; where no ring is sharp (a tyre in grass), all
-        // stay.
+        // Humps outside the largest sharp ring (the radii run from the
+        // largest down) are the shadow or the well around a tyre; where no
+        // ring is sharp (a tyre in grass), all stay.
         if let Some(&sharp) = radii.iter().find(|&&r| self.prominent(r)) {
-            radii.retain(|&r| r <= sharp || self.prominent(r));
+            radii.retain(|&r| r <= sharp);
         }
         if radii.is_empty() {
             radii.push(c.r as usize);
