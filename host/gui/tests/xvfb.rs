@@ -79,7 +79,9 @@ fn the_window_opens_on_a_real_display_and_shows_the_picture() {
             .spawn()
             .expect("restyle gui starts"),
     );
-    // The window appears (a debug build on a software GPU takes a while).
+    // The window appears (a debug build on a software GPU takes a while;
+    // on a loaded machine minutes: a fresh clone's CI once took over 120 s
+    // here while two benchmark threads shared its 2 cores).
     let start = Instant::now();
     let id = loop {
         let out = x(&display, "xdotool", &["search", "--name", "^Restyle$"]);
@@ -88,8 +90,8 @@ fn the_window_opens_on_a_real_display_and_shows_the_picture() {
             break s.lines().next().unwrap().to_owned();
         }
         assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no Restyle window after 120 s"
+            start.elapsed() < Duration::from_secs(300),
+            "no Restyle window after 300 s"
         );
         std::thread::sleep(Duration::from_millis(250));
     };
@@ -99,8 +101,8 @@ fn the_window_opens_on_a_real_display_and_shows_the_picture() {
     let mut edit = screenshot(&display, &shot);
     while red(&edit) < 20_000 {
         assert!(
-            start.elapsed() < Duration::from_secs(180),
-            "the car is not on screen after 180 s: {} red pixels (see {})",
+            start.elapsed() < Duration::from_secs(360),
+            "the car is not on screen after 360 s: {} red pixels (see {})",
             red(&edit),
             shot.display()
         );
