@@ -1154,15 +1154,17 @@ pub(crate) mod tests {
     /// The template's curves drawn in ink, its control points moved by
     /// `lift` (template frame), and its wheels as discs with rims.
     fn drawing_lifted(t: &Template, lift: impl Fn([f64; 2]) -> [f64; 2]) -> Image {
-        drawing_with_axles(t, lift, &[])
+        drawing_with_axles(t, lift, &[], &[])
     }
 
     /// [`drawing_lifted`] with more wheels at frame x `middle` (a lorry's
-    /// axles between its front and rear ones).
+    /// axles between its front and rear ones) and `clutter`, strokes
+    /// between pairs of points in pixels (what stands behind the car).
     fn drawing_with_axles(
         t: &Template,
         lift: impl Fn([f64; 2]) -> [f64; 2],
         middle: &[f32],
+        clutter: &[[(f32, f32); 2]],
     ) -> Image {
         use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Stroke, Transform};
         let (l, x0, y0) = DRAWN;
@@ -1176,6 +1178,14 @@ pub(crate) mod tests {
         let mut ink = Paint::default();
         ink.set_color_rgba8(20, 20, 20, 255);
         ink.anti_alias = true;
+        let stroke = Stroke {
+            width: 3.0,
+            ..Stroke::default()
+        };
+        let mut draw = |pb: PathBuilder| {
+            let path = pb.finish().unwrap();
+            pix.stroke_path(&path, &ink, &stroke, Transform::identity(), None);
+        };
         for c in &t.curves {
             let pts: Vec<(f32, f32)> = c.chain().points().iter().map(|&p| at(p)).collect();
             let mut pb = PathBuilder::new();
@@ -1184,17 +1194,13 @@ pub(crate) mod tests {
                 let (a, b, e) = (pts[k], pts[k + 1], pts[k + 2]);
                 pb.cubic_to(a.0, a.1, b.0, b.1, e.0, e.1);
             }
-            let stroke = Stroke {
-                width: 3.0,
-                ..Stroke::default()
-            };
-            pix.stroke_path(
-                &pb.finish().unwrap(),
-                &ink,
-                &stroke,
-                Transform::identity(),
-                None,
-            );
+            draw(pb);
+        }
+        for [a, b] in clutter {
+            let mut pb = PathBuilder::new();
+            pb.move_to(a.0, a.1);
+            pb.line_to(b.0, b.1);
+            draw(pb);
         }
         let Anchor::Wheels { radius, .. } = t.anchor else {
             panic!("a wheel-anchored template")
@@ -1358,6 +1364,44 @@ pub(crate) mod tests {
         // The drawn roof is 137 px above where the unstretched template
         // puts it; within a few px means found at its height.
         assert!(mean < 6.0, "roof {mean:.1} px from the drawn one");
+    }
+
+    #[test]
+    fn clutter_behind_the_car_does_not_draw_its_lines_away() {
+        // Foliage behind the roof: 900 short strokes at every angle, from
+        // the picture's top down to 16 px (0.02 wheelbases) above the
+        // roof's top, several times the car's own lines in edge pixels.
+        // Registration drew the template up into them (the roof 190 px
+        // off) before it kept to the edges near it (`tuning::CPD_REACH`).
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let mut state = 7u64;
+        let mut rand = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut clutter = Vec::new();
+        for _ in 0..900 {
+            let (x, y) = (100.0 + 1200.0 * rand(), 10.0 + 160.0 * rand());
+            let (a, l) = (std::f32::consts::PI * rand(), 15.0 + 30.0 * rand());
+            clutter.push([(x, y), (x + l * a.cos(), y + l * a.sin())]);
+        }
+        let d = detect(
+            &drawing_with_axles(&car, |p| p, &[], &clutter),
+            &car,
+            &Options::default(),
+            &Host::detached(),
+        );
+        for label in ["roof_line", "belt_line", "rocker_line"] {
+            let found = d
+                .curves
+                .iter()
+                .find(|c| c.id == label)
+                .unwrap_or_else(|| panic!("a {label}: {:?}", d.warnings));
+            let mean = px_from_drawn(&car, label, &found.source, |p| p);
+            assert!(mean < 6.0, "{label} {mean:.1} px from the drawn one");
+        }
     }
 
     #[test]
@@ -2187,7 +2231,7 @@ pub(crate) mod tests {
     #[test]
     fn a_three_axle_vehicle_is_anchored_on_its_outer_axles() {
         let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
-        let img = drawing_with_axles(&car, |p| p, &[0.72]);
+        let img = drawing_with_axles(&car, |p| p, &[0.72], &[]);
         let d = detect(&img, &car, &Options::default(), &Host::detached());
         let (l, x0, _) = DRAWN;
         assert_eq!(d.wheels.len(), 2, "{:?}", d.warnings);

@@ -11,7 +11,8 @@ use crate::height::{glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 use crate::tuning::{
-    ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, SILL_CLEAR, SILL_FOUND, SILL_SHARE,
+    ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, CPD_REACH, SILL_CLEAR, SILL_FOUND,
+    SILL_SHARE,
 };
 
 /// One placement of the template and what it found.
@@ -234,8 +235,9 @@ pub(crate) fn place(
         .map(|(&p, &d)| unit(frame.direction(p, d)))
         .collect();
     ty.resize(y0.len(), [0.0, 0.0]);
-    let xs: Vec<[f64; 2]> = sparse.iter().map(|e| e.pos).collect();
-    let tx: Vec<[f64; 2]> = sparse.iter().map(|e| e.tangent).collect();
+    let near = within_reach(sparse, &y0, cpd_reach() * scale);
+    let xs: Vec<[f64; 2]> = near.iter().map(|e| e.pos).collect();
+    let tx: Vec<[f64; 2]> = near.iter().map(|e| e.tangent).collect();
     let deformation = register::cpd(
         &y0,
         &xs,
@@ -716,6 +718,32 @@ fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
 
 fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
+/// The edge points within `reach` of some template point: the only ones
+/// registration may move the template onto ([`CPD_REACH`]). After the
+/// height search the template lies within a few hundredths of a
+/// wheelbase of its lines; what lies farther is another object's, and
+/// in clutter (foliage, a street behind) such points outnumber the
+/// product's, widen CPD's σ and draw the template onto them.
+fn within_reach<'a>(
+    points: &'a [EdgePoint],
+    template: &[[f64; 2]],
+    reach: f64,
+) -> Vec<&'a EdgePoint> {
+    points
+        .iter()
+        .filter(|e| template.iter().any(|q| dist2(*q, e.pos) <= reach * reach))
+        .collect()
+}
+
+/// [`CPD_REACH`], or `RESTYLE_DETECT_CPD_REACH` where set (sensitivity
+/// runs of `detect-eval`).
+fn cpd_reach() -> f64 {
+    std::env::var("RESTYLE_DETECT_CPD_REACH")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(CPD_REACH)
 }
 
 /// Second traces in place of the first.

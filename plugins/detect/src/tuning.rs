@@ -9,6 +9,31 @@
 //! (issue 14). A second synthetic set (`--seed 2`) is held out: no
 //! constant is chosen on it, it checks the choice.
 
+/// How far from the template, after the height search, an edge point may
+/// lie and still take part in registration (CPD), in wheelbases. Before
+/// (no limit), a car in front of trees or a street was drawn up into
+/// the foliage: CPD's σ grew with the clutter and the template followed
+/// the bulk of the edges (seed 1's sedan 0067, key points 10.7 → 2.0 % L
+/// at 0.08). Over the real set and both synthetic seeds (2026-12-22,
+/// commit 88d5458, one run each; `RESTYLE_DETECT_CPD_REACH` overrides it
+/// for such runs) at none / 0.12 / 0.10 / 0.08 / 0.06: every target met
+/// 162 / 170 / 173 / 183 / 172 of 279 (seed 1) and 143 / 153 / 154 / 154
+/// / 156 of 253 (seed 2); roofs 158 / 163 / 162 / 169 / 156 and 139 / 147
+/// / 145 / 143 / 142 of 230 and 207, belts 167 / 176 / 176 / 177 / 176
+/// and 145 / 166 / 168 / 166 / 168, rockers 178 / 187 / 190 / 198 / 198
+/// and 156 / 165 / 168 / 173 / 180; both wheels within the targets 249 /
+/// 251 / 252 / 253 / 251 and 224 / 225 / 226 / 225 / 225 (the facing
+/// follows the coverage); key points 1.39 / 1.16 / 1.18 / 1.07 / 1.03 and
+/// 1.63 / 1.31 / 1.24 / 1.13 / 1.14 % L. The real set: roofs 4 → 3 of 5
+/// (the cartoon sketch's, 1.41 → 1.75 % L at 0.08) and belts 3 → 4 of 6
+/// at every limit. Negatives rejected 21 / 20 / 21 / 21 / 21 of 21 and 46
+/// → 45 of 47 at every limit (a motorcycle placed on decoy 0101, 0.16 →
+/// 0.39). The confidence's ROC AUC fell, 0.76 → 0.63 (seed 1) and 0.81 →
+/// 0.67 (seed 2) at 0.08: most of the wrong detections that became right
+/// were the ones a low coverage gave away. 0.08 is the best on seed 1,
+/// where it was chosen, and within the spread of its neighbours on seed 2.
+pub const CPD_REACH: f64 = 0.08;
+
 /// Share of a circle's circumference that must vote for it to be a wheel
 /// candidate (`hough::circles`), and the share each wheel of a pair needs
 /// ([`WHEEL_SUPPORT`]; a square corner draws less than a third of a
