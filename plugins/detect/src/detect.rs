@@ -389,6 +389,7 @@ fn detect_pass(
     if host.is_cancelled() {
         return Detection::stopped();
     }
+    let agreement = agreement(&found, templates, win);
     let mut out = if opts.debug.is_some() {
         let t = &templates[win];
         let again = finish(&shared, t, anchor_of(&shared, t), opts, host, &dbg);
@@ -406,9 +407,47 @@ fn detect_pass(
         .map(|&(k, c)| (templates[k].id.clone(), c))
         .collect();
     out.margin = ranking.get(1).map(|&(_, c)| ranking[0].1 - c);
+    if let Some(a) = agreement {
+        out.evidence.push(("agreement", a));
+    }
     out.timings = clock.timings;
     out.debug_images = dbg.take_images();
     out
+}
+
+/// How closely the best other template of the winner's kind puts the
+/// key points both name: 1 / (1 + median distance / (0.03 wheelbases)).
+/// Two templates that agree on where the roof, belt and rocker end found
+/// the same lines; where they disagree, at least one is on other edges.
+fn agreement(found: &[Detection], templates: &[Template], win: usize) -> Option<f64> {
+    let w = &found[win];
+    let [a, b] = w.wheels.get(..2)? else {
+        return None;
+    };
+    let base = (a.cx - b.cx).hypot(a.cy - b.cy);
+    let other = found
+        .iter()
+        .enumerate()
+        .filter(|(k, d)| {
+            *k != win && templates[*k].kind == templates[win].kind && d.wheels.len() >= 2
+        })
+        .max_by(|x, y| x.1.fit.total_cmp(&y.1.fit))?
+        .1;
+    let mut d: Vec<f64> = w
+        .keypoints
+        .iter()
+        .filter_map(|(n, p)| {
+            let q = other.keypoints.get(n)?;
+            // The wheel centres are the anchor's, the same for both.
+            let centre = w.wheels.iter().any(|c| *p == [c.cx, c.cy]);
+            (!centre).then(|| (p[0] - q[0]).hypot(p[1] - q[1]) / base)
+        })
+        .collect();
+    if d.is_empty() || base <= 0.0 {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    Some(1.0 / (1.0 + d[d.len() / 2] / 0.03))
 }
 
 /// Where a template anchors on this picture: its wheel pair among the
@@ -1364,6 +1403,44 @@ pub(crate) mod tests {
         // The drawn roof is 137 px above where the unstretched template
         // puts it; within a few px means found at its height.
         assert!(mean < 6.0, "roof {mean:.1} px from the drawn one");
+    }
+
+    #[test]
+    fn templates_that_put_the_key_points_alike_agree() {
+        let car = Template::from_json(crate::BUILTIN_CAR, "car").unwrap();
+        let pickup = Template::from_json(crate::BUILTIN_PICKUP, "pickup").unwrap();
+        let wheel = |cx: f64| Circle {
+            cx,
+            cy: 500.0,
+            r: 80.0,
+            score: 1.0,
+        };
+        // Wheelbase 600 px; the roof's end `dy` px apart; the wheel
+        // centres are the anchor's, the same for both, and left out (they
+        // would make the median 0).
+        let found = |dy: f64, fit: f64| Detection {
+            wheels: vec![wheel(100.0), wheel(700.0)],
+            keypoints: [
+                ("wheel_center_front", [100.0, 500.0]),
+                ("wheel_center_rear", [700.0, 500.0]),
+                ("roof_front", [300.0, 200.0 + dy]),
+            ]
+            .into_iter()
+            .map(|(n, p)| (n.to_owned(), p))
+            .collect(),
+            fit,
+            ..Detection::default()
+        };
+        let templates = [car.clone(), pickup.clone()];
+        let same = agreement(&[found(0.0, 0.9), found(0.0, 0.8)], &templates, 0).unwrap();
+        assert!((same - 1.0).abs() < 1e-12, "{same}");
+        // 18 px is 0.03 wheelbases: half.
+        let off = agreement(&[found(0.0, 0.9), found(18.0, 0.8)], &templates, 0).unwrap();
+        assert!((off - 0.5).abs() < 1e-9, "{off}");
+        // A template of another kind is no second opinion.
+        let mut bike = pickup.clone();
+        bike.kind = "motorcycle".into();
+        assert!(agreement(&[found(0.0, 0.9), found(0.0, 0.8)], &[car, bike], 0).is_none());
     }
 
     #[test]

@@ -196,8 +196,8 @@ options:
   --cues               no detection: only tally the facing cues (red lamp,
                        headlamp) on the truth's wheels, about a minute
   --debug OUT          write each stage's picture under OUT/NAME/
-  --verbose            per picture: templates by confidence, key point errors,
-                       curve confidences
+  --verbose            per picture: templates by confidence, the confidence and
+                       its evidence, key point errors, curve confidences
   --keypoints          per set, each key point's signed error by body kind
                        (medians; x positive towards the rear, y down)
   -h, --help           this text
@@ -399,6 +399,11 @@ fn main() {
                 eprintln!(
                     "{name}: key point errors (% of length): {}",
                     sc.detail.join(", ")
+                );
+                eprintln!(
+                    "{name}: evidence: confidence {:.4} {}",
+                    found.confidence,
+                    joined(&found.evidence, |(l, c)| format!("{l} {c:.4}"))
                 );
                 eprintln!(
                     "{name}: curve confidence: {}",

@@ -12,7 +12,14 @@ use serde_json::Value;
 use crate::{LINES, Scores, fmt, median};
 
 /// The parts of [`Detection::evidence`] reported.
-const EVIDENCE: [&str; 5] = ["anchor", "coverage", "chamfer", "found", "facing_margin"];
+const EVIDENCE: [&str; 6] = [
+    "anchor",
+    "coverage",
+    "chamfer",
+    "found",
+    "facing_margin",
+    "agreement",
+];
 
 /// Targets: wheel centre ≤ 2 % of the width, radius ≤ 10 %, key points ≤
 /// 3 % of the length (median), each line ≤ 1.5 % mean distance.
