@@ -723,9 +723,11 @@ fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// The edge points within `reach` of some template point: the only ones
 /// registration may move the template onto ([`CPD_REACH`]). After the
 /// height search the template lies within a few hundredths of a
-/// wheelbase of its lines; what lies farther is another object's, and
-/// in clutter (foliage, a street behind) such points outnumber the
-/// product's, widen CPD's σ and draw the template onto them.
+/// wheelbase of its lines; what lies farther is mostly another object's,
+/// and in clutter (foliage, a street behind) such points outnumber the
+/// product's, widen CPD's σ and draw the template onto them. On a plain
+/// background they can be the product's own (a pickup's bed, a tall
+/// van's roof), which CPD then no longer reaches (docs/benchmarks.md).
 fn within_reach<'a>(
     points: &'a [EdgePoint],
     template: &[[f64; 2]],
