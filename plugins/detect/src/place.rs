@@ -11,8 +11,8 @@ use crate::height::{glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 use crate::tuning::{
-    ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, CPD_REACH, SILL_CLEAR, SILL_FOUND,
-    SILL_SHARE,
+    ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, CPD_BETA, CPD_ITERATIONS,
+    CPD_LAMBDA, CPD_OUTLIERS, CPD_REACH, CPD_SIGMA0, SILL_CLEAR, SILL_FOUND, SILL_SHARE,
 };
 
 /// One placement of the template and what it found.
@@ -210,15 +210,11 @@ pub(crate) fn place(
         }
     }
     let params = CpdParams {
-        // Chosen on the evaluation set (docs/benchmarks.md): after the
-        // height/lean search the shape is close, so the motion is kept
-        // stiff (λ) and local (σ₀); with the tangent weighting below, a
-        // line is not pulled onto a strong edge that crosses it.
-        beta: 0.3 * scale,
-        lambda: 20.0,
-        outliers: 0.6,
-        sigma0: 0.03 * scale,
-        iterations: 30,
+        beta: CPD_BETA * scale,
+        lambda: CPD_LAMBDA,
+        outliers: CPD_OUTLIERS,
+        sigma0: CPD_SIGMA0 * scale,
+        iterations: CPD_ITERATIONS,
     };
     // Template tangents through the frame's linear part; anchors get none.
     let unit = |a: [f64; 2]| {

@@ -6,8 +6,42 @@
 //! (docs/benchmarks.md, "Detection on pictures it was not tuned on").
 //! Constants whose comment names only the real set were chosen before the
 //! synthetic set existed; their sensitivity over it is still to measure
-//! (issue 14). A second synthetic set (`--seed 2`) is held out: no
-//! constant is chosen on it, it checks the choice.
+//! (issue 14). A second synthetic set (`--seed 2`) checks the choices
+//! made on seed 1; where a constant was chosen on both seeds (the
+//! headlamp vote's, the eighth and ninth sessions' in docs/benchmarks.md),
+//! its comment or its benchmark section says so.
+
+/// Stiffness of CPD's motion field (λ). With the width of its Gaussian
+/// kernel ([`CPD_BETA`], wheelbases), the start σ ([`CPD_SIGMA0`],
+/// wheelbases), the share of image points taken for clutter
+/// ([`CPD_OUTLIERS`]) and the EM iterations ([`CPD_ITERATIONS`]): chosen
+/// on the real set alone when registration was written (commit 6b2537c,
+/// docs/benchmarks.md "Detection"): after the height and lean search the
+/// shape is close, so the motion is kept stiff and local; with the
+/// tangent weighting a line is not pulled onto a strong edge that crosses
+/// it. λ over the real set and both synthetic seeds
+/// (2026-12-22, with [`CPD_REACH`], one run each) at 10 / 20 / 40: every
+/// target met 175 / 183 / 172 of 279 (seed 1) and 150 / 154 / 158 of 253
+/// (seed 2), roofs 164 / 169 / 160 and 142 / 143 / 144, belts 172 / 177 /
+/// 174 and 163 / 166 / 169, both wheels 253 / 253 / 250 and 225 / 225 /
+/// 226, key points 1.09 / 1.07 / 1.21 and 1.26 / 1.13 / 1.18 % L,
+/// negatives rejected on seed 2 45 / 45 / 46 of 47; the real set the same
+/// but for its key points (1.60 / 1.76 / 1.70). 20 is best on seed 1 and
+/// between the others on seed 2. β, σ₀, the outlier share and the
+/// iterations have not been swept over the synthetic sets.
+pub const CPD_LAMBDA: f64 = 20.0;
+
+/// See [`CPD_LAMBDA`].
+pub const CPD_BETA: f64 = 0.3;
+
+/// See [`CPD_LAMBDA`].
+pub const CPD_SIGMA0: f64 = 0.03;
+
+/// See [`CPD_LAMBDA`].
+pub const CPD_OUTLIERS: f64 = 0.6;
+
+/// See [`CPD_LAMBDA`].
+pub const CPD_ITERATIONS: usize = 30;
 
 /// How far from the template, after the height search, an edge point may
 /// lie and still take part in registration (CPD), in wheelbases. Before
@@ -81,11 +115,19 @@ pub const TEXTURE_PIECE: f64 = 0.1;
 
 /// Pieces of different chains whose ends are at most this far apart (px at
 /// the working width) may be linked into one ([`crate::quadric::link`]).
+/// Over the real set and both synthetic seeds (2026-12-22, with
+/// [`CPD_REACH`], one run each) at 3 / 6 / 10 px: every target met 184 /
+/// 183 / 181 of 279 (seed 1) and 150 / 154 / 151 of 253 (seed 2), roofs
+/// 169 / 169 / 167 and 142 / 143 / 141, belts 177 / 177 / 176 and 164 /
+/// 166 / 166, both wheels 254 / 253 / 253 and 224 / 225 / 226, key points
+/// 1.10 / 1.07 / 1.13 and 1.14 / 1.13 / 1.27 % L; the real set the same at
+/// each (key points 1.76 / 1.76 / 1.79). Flat.
 pub const LINK_GAP: f64 = 6.0;
 /// … if they continue each other's direction within this angle (radians,
 /// about 30°). On the evaluation set (docs/benchmarks.md) gaps of 4–10 px
 /// and angles of 0.5–0.7 rad gave about the same lines; 0.3 rad linked too
-/// little to mend the orchard photo's roof.
+/// little to mend the orchard photo's roof. The angle has not been swept
+/// over the synthetic sets.
 pub const LINK_TURN: f64 = 0.5;
 
 /// A template curve with less of its length on image edges than this is
