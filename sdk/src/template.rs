@@ -77,6 +77,13 @@ pub struct Constraints {
     /// band), it is traced again lower down.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub below: Option<Below>,
+    /// The curve is the top of the product's outline (a roof): an edge
+    /// alongside its trace and up to this far (frame units) above it is
+    /// taken instead where it backs enough of the trace's length. A van's
+    /// or an SUV's side windows end a little under the roof, and their top
+    /// edge is often the stronger one (pale paint on a pale sky).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub topmost: Option<f64>,
 }
 
 /// A curve's least distance below another curve of the template
@@ -117,6 +124,7 @@ impl Default for Constraints {
             search: default_search(),
             meet_neighbours: false,
             below: None,
+            topmost: None,
         }
     }
 }
@@ -326,6 +334,13 @@ impl Template {
                     }
                 }
             }
+            if let Some(v) = c.constraints.topmost
+                && !(v > 0.0 && v.is_finite())
+            {
+                return Err(format!(
+                    "{at}.constraints.topmost: expected a positive number (frame units), got {v}"
+                ));
+            }
         }
         Ok(())
     }
@@ -405,6 +420,28 @@ mod tests {
         assert_eq!((b.curve.as_str(), b.gap, b.reach), ("top", 0.08, 0.25));
         let e = Template::from_json(&two.replace("GAP", "0"), "t.json").unwrap_err();
         assert!(e.contains("curves[1]") && e.contains("below.gap"), "{e}");
+    }
+
+    /// `topmost` is a positive reach; anything else names the field.
+    #[test]
+    fn a_topmost_curve_reads_with_its_reach() {
+        let top = |v: &str| {
+            MINI.replace(
+                r#""points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]]}"#,
+                &format!(
+                    r#""points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]], "constraints": {{"topmost": {v}}}}}"#
+                ),
+            )
+        };
+        let t = Template::from_json(&top("0.05"), "t.json").unwrap();
+        assert_eq!(t.curves[0].constraints.topmost, Some(0.05));
+        for bad in ["0", "-0.1"] {
+            let e = Template::from_json(&top(bad), "t.json").unwrap_err();
+            assert!(
+                e.contains("curves[0]") && e.contains("constraints.topmost"),
+                "{e}"
+            );
+        }
     }
 
     #[test]

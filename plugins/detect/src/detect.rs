@@ -782,6 +782,7 @@ fn conclude(
     crate::place::to_corners(template, index, &mut best.traced, &polys, &best.frame);
     crate::place::to_sill(template, index, &mut best.traced, &best.frame);
     crate::glass::to_glass_ends(template, index, &work.rgb, &mut best.traced, &best.frame);
+    crate::place::to_top(template, index, &mut best.traced, &best.frame);
     dbg.registration(&work.rgb, index, template, &best.frame, &best.deformation);
 
     host.progress(0.9, "fitting Béziers");

@@ -12,7 +12,8 @@ use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 use crate::tuning::{
     ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, CPD_BETA, CPD_ITERATIONS,
-    CPD_LAMBDA, CPD_OUTLIERS, CPD_REACH, CPD_SIGMA0, SILL_CLEAR, SILL_FOUND, SILL_SHARE,
+    CPD_LAMBDA, CPD_OUTLIERS, CPD_REACH, CPD_SIGMA0, SILL_CLEAR, SILL_FOUND, SILL_SHARE, TOP_GAP,
+    TOP_SHARE,
 };
 
 /// One placement of the template and what it found.
@@ -744,6 +745,49 @@ fn cpd_reach() -> f64 {
         .unwrap_or(CPD_REACH)
 }
 
+/// A line that is the top of the outline ([`Constraints::topmost`], a
+/// roof) is traced again in the band from [`TOP_GAP`] to its `topmost`
+/// reach above its trace; that trace is the line where it covers at least
+/// [`TOP_SHARE`] of what the first one did. Registration draws the
+/// template's roof onto the strongest edge near it, which on a van or an
+/// SUV with pale paint is the top of the side windows a little under the
+/// roof; nothing on the product lies above its roof, so an edge that runs
+/// alongside, close above, is the roof. The line's coverage is kept, so
+/// the choice of template does not change.
+///
+/// [`Constraints::topmost`]: restyle_sdk::template::Constraints::topmost
+pub(crate) fn to_top(
+    template: &Template,
+    index: &PointIndex,
+    traced: &mut [(usize, select::Traced)],
+    frame: &Frame,
+) {
+    let scale = frame.scale();
+    let mut redone = Vec::new();
+    for (k, (ci, t)) in traced.iter().enumerate() {
+        let c = &template.curves[*ci];
+        let Some(reach) = c.constraints.topmost else {
+            continue;
+        };
+        if reach <= TOP_GAP || t.coverage < crate::tuning::MIN_CURVE_COVERAGE || t.points.len() < 2
+        {
+            continue;
+        }
+        let half = 0.5 * (reach - TOP_GAP) * scale;
+        let again = traced_shifted(index, t, -(TOP_GAP * scale + half), half, frame, c);
+        if again.points.len() >= 2 && again.coverage >= TOP_SHARE * t.coverage {
+            redone.push((
+                k,
+                select::Traced {
+                    coverage: t.coverage,
+                    ..again
+                },
+            ));
+        }
+    }
+    replace(traced, redone);
+}
+
 /// Second traces in place of the first.
 fn replace(traced: &mut [(usize, select::Traced)], redone: Vec<(usize, select::Traced)>) {
     for (k, again) in redone {
@@ -886,6 +930,54 @@ mod tests {
             coverage == 0.0 && (y - 160.0).abs() < 1e-9,
             "{coverage} {y}"
         );
+    }
+
+    #[test]
+    fn a_roof_on_the_windows_top_edge_moves_up_to_the_outline() {
+        let roof = |extra: &str| {
+            let json = format!(
+                r#"{{"format": 1, "id": "com.acme.van", "version": "1", "kind": "van",
+                    "anchor": {{"type": "box"}}, "keypoints": {{"a": [0, 0], "b": [1, 0]}},
+                    "curves": [{{"label": "roof_line", "from": "a", "to": "b",
+                        "points": [[0, 0], [0.3, 0], [0.6, 0], [1, 0]],
+                        "constraints": {{"orientation": "horizontal"{extra}}}}}]}}"#
+            );
+            Template::from_json(&json, "van.json").unwrap()
+        };
+        let frame = Frame::affine([0.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
+        // The windows' top edge at 115 along the whole roof; the outline
+        // at 100 over `top` (0.04 wheelbases above).
+        let roof_y = |template: &Template, top: std::ops::Range<u32>| {
+            let line = |y: f64, x: std::ops::Range<u32>| {
+                x.map(move |x| EdgePoint {
+                    pos: [x as f64 + 0.5, y],
+                    tangent: [1.0, 0.0],
+                })
+            };
+            let points = line(100.0, top).chain(line(115.0, 0..400)).collect();
+            let index = PointIndex::new(points, 400.0, 300.0);
+            let mut traced = vec![(0, traced_at(115.0))];
+            to_top(template, &index, &mut traced, &frame);
+            assert_eq!(
+                traced[0].1.coverage, 1.0,
+                "the first trace's coverage is kept"
+            );
+            let p = &traced[0].1.points;
+            p.iter().map(|q| q[1]).sum::<f64>() / p.len() as f64
+        };
+        let topmost = roof(r#", "topmost": 0.05"#);
+        assert!(
+            (roof_y(&topmost, 0..400) - 100.0).abs() < 1.0,
+            "{}",
+            roof_y(&topmost, 0..400)
+        );
+        // A short edge above (a roof box, a branch) is not the roof.
+        assert!((roof_y(&topmost, 150..250) - 115.0).abs() < 1e-9);
+        // An outline farther above than the reach is not looked for.
+        let near = roof(r#", "topmost": 0.03"#);
+        assert!((roof_y(&near, 0..400) - 115.0).abs() < 1e-9);
+        // Without `topmost` the line stays where it was traced.
+        assert!((roof_y(&roof(""), 0..400) - 115.0).abs() < 1e-9);
     }
 
     /// A windshield, a roof and a rear window meeting at key points; the

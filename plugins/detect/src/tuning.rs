@@ -190,9 +190,17 @@ pub const OVERHANG_EDGES: f64 = 1.0;
 /// Below this lead of the best template's confidence over the next one's,
 /// `meta.template_uncertain` says the choice is close. The real set's
 /// leads are 0.008–0.026 between car and pickup (docs/detect.md), where the
-/// choice flips under small changes of the picture (`--perturb`); the
-/// bundled hatchback's is 0.07 (`detect-eval ../shared/data`, the margin
-/// column). Not a tuned value: a line between those.
+/// choice flips under small changes of the picture (`--perturb`). Not a
+/// tuned value: a line above those. Over the synthetic sets (2026-12-22,
+/// eleventh session; each picture's margin from `detect-eval --images`,
+/// and which template meets more line targets from runs with each forced
+/// by temporary code) it flags 181 of 229 car pictures (seed 1) and 162 of
+/// 203 (seed 2); the other template would have met more targets on 26 and
+/// 28 of the flagged, and on 1 and 5 of the rest. At 0.02: 102 and 89
+/// flagged (16 and 16 better the other way), 11 and 17 missed; at 0.1
+/// nearly all flagged. The warning is seldom wrong when it is absent, and
+/// it is present on most pictures: margins are small between the two car
+/// templates, whichever is right.
 pub const TEMPLATE_MARGIN: f64 = 0.05;
 
 /// How much the share of a placement's lines found on edges lowers its
@@ -623,6 +631,25 @@ pub const SILL_CLEAR: f64 = 0.025;
 /// (2026-12-22, `TYRE_PROMINENCE` 1.5). See docs/benchmarks.md, "A
 /// lorry's cab axle, a tyre that stands out, the belt at the windows".
 pub const SILL_SHARE: f64 = 0.6;
+
+/// A line that is the top of the outline (`topmost`, the car templates'
+/// roofs) is traced again from this far (wheelbases) above its first
+/// trace up to its reach (`place::to_top`): clear of the edge the trace
+/// holds and of the other side of a drawn stroke. The first value tried.
+/// Roofs within 1.5 % L at 0.004 / 0.008 / 0.015: 179 / 179 / 179 of
+/// 230 (seed 1), 155 / 155 / 155 of 207 (seed 2), the real set 4 of 5 at
+/// each (2026-12-22, eleventh session; without the step 169, 143, 3 of
+/// 5). The car templates' reach (`topmost`) at 0.03 / 0.05 / 0.08: 173 /
+/// 179 / 176 and 147 / 155 / 156, the real set 4 of 5 at each. See
+/// docs/benchmarks.md, "The roof is the outline's top".
+pub const TOP_GAP: f64 = 0.008;
+
+/// The share of the first trace's coverage the trace above it must have
+/// to be the line instead (`place::to_top`). The first value tried, the
+/// same rule as [`SILL_SHARE`]. Roofs within 1.5 % L at 0.5 / 0.7 / 0.9:
+/// 178 / 179 / 179 of 230 (seed 1), 157 / 155 / 154 of 207 (seed 2), the
+/// real set 4 of 5 at each (2026-12-22, eleventh session): flat.
+pub const TOP_SHARE: f64 = 0.7;
 
 /// A line held below another that was not found where it was placed is
 /// looked for again between the gap under the line above and as far below
