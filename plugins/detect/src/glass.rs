@@ -14,6 +14,9 @@
 //! paint, whatever edge runs on. A break of up to [`CORNER_GAP`] (a
 //! bus's pillars between its windows) is crossed.
 //!
+//! Before that, an end traced on past the glass, under paint, is cut back
+//! to where the glass ends (`Sides::trim`).
+//!
 //! [`Constraints::below`]: restyle_sdk::template::Constraints::below
 
 use restyle_sdk::template::{Orientation, Template};
@@ -64,6 +67,7 @@ pub(crate) fn to_glass_ends(
         let reach = GLASS_REACH * scale;
         let band = (GLASS_BAND * scale).max(2.0);
         let axis = frame.axis(c.constraints.orientation);
+        sides.trim(rgb, t, down, side, gap);
         // The rear end (the curve's last point) first, then the front.
         for at_end in [true, false] {
             let pts = &t.points;
@@ -149,6 +153,57 @@ impl Sides {
             }
             _ => false,
         }
+    }
+
+    /// Cuts each end of `t` back to its last station that
+    /// [`holds`](Self::holds) where more than `gap` stations beyond it do
+    /// not and at least half of those have paint above them (the colour
+    /// below the line, not the glass's): a sports car's belt traced on
+    /// along its rear deck, a hatchback's under its tail lamp, ends where
+    /// the glass above it does. Glass of another tint (a rear door's
+    /// privacy glass) is not paint, and a pillar inside the line has glass
+    /// beyond it: both are kept. At most half of the line is cut.
+    fn trim(&self, rgb: &Rgbf, t: &mut select::Traced, down: [f64; 2], side: f64, gap: usize) {
+        let n = t.points.len();
+        let held: Vec<bool> = t
+            .points
+            .iter()
+            .map(|p| self.holds(rgb, *p, down, side))
+            .collect();
+        let cut = |stations: &mut dyn Iterator<Item = (&bool, &[f64; 2])>| {
+            let run: Vec<[f64; 2]> = stations
+                .take_while(|(h, _)| !**h)
+                .map(|(_, p)| *p)
+                .collect();
+            let painted = run
+                .iter()
+                .filter(|p| self.painted_over(rgb, **p, down, side))
+                .count();
+            if run.len() > gap && 2 * painted >= run.len() {
+                run.len()
+            } else {
+                0
+            }
+        };
+        let tail = cut(&mut held.iter().zip(&t.points).rev());
+        let head = cut(&mut held.iter().zip(&t.points));
+        if tail + head == 0 || 2 * (tail + head) > n {
+            return;
+        }
+        t.points.truncate(n - tail);
+        t.backed.truncate(n - tail);
+        t.points.drain(..head);
+        t.backed.drain(..head);
+    }
+
+    /// Whether the picture just above `p` looks like the paint below the
+    /// line: nearer it than the glass, and within [`GLASS_MATCH`] of the
+    /// two sides' difference.
+    fn painted_over(&self, rgb: &Rgbf, p: [f64; 2], down: [f64; 2], side: f64) -> bool {
+        sample(rgb, [p[0] - side * down[0], p[1] - side * down[1]]).is_some_and(|a| {
+            let near = GLASS_MATCH * dist(self.above, self.below);
+            dist(a, self.below) < dist(a, self.above).min(near)
+        })
     }
 
     /// The stations of `e` (a trace of the line's continuation from
@@ -256,7 +311,12 @@ mod tests {
     /// The belt's two ends after `to_glass_ends`, from a first trace over
     /// x 150–400.
     fn ends(glass: [f32; 3]) -> ([f64; 2], [f64; 2]) {
-        let (rgb, index) = estate(glass);
+        ends_of(estate(glass), 150.0, 400.0)
+    }
+
+    /// The belt's two ends after `to_glass_ends`, from a first trace over
+    /// x `x0`–`x1` on `picture`.
+    fn ends_of((rgb, index): (Rgbf, PointIndex), x0: f64, x1: f64) -> ([f64; 2], [f64; 2]) {
         let frame = Frame::affine([0.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
         let line = |y: f64, x0: f64, x1: f64| select::Traced {
             points: (0..=50)
@@ -265,7 +325,7 @@ mod tests {
             backed: vec![true; 51],
             coverage: 1.0,
         };
-        let mut traced = vec![(0, line(60.0, 40.0, 540.0)), (1, line(150.0, 150.0, 400.0))];
+        let mut traced = vec![(0, line(60.0, 40.0, 540.0)), (1, line(150.0, x0, x1))];
         to_glass_ends(&belt_template(), &index, &rgb, &mut traced, &frame);
         let p = &traced[1].1.points;
         assert_eq!(p.len(), traced[1].1.backed.len());
@@ -286,5 +346,27 @@ mod tests {
         // Glass the colour of the paint: nothing tells where it ends.
         let (front, rear) = ends([0.95, 0.6, 0.8]);
         assert_eq!((front[0], rear[0]), (150.0, 400.0));
+    }
+
+    #[test]
+    fn a_belt_traced_on_under_paint_ends_where_the_glass_does() {
+        let glass = [0.6, 0.62, 0.65];
+        // Traced along the crease past both ends of the glass (x 60–520):
+        // cut back to them.
+        let (front, rear) = ends_of(estate(glass), 25.0, 575.0);
+        assert!((front[0] - 60.0).abs() <= 4.0, "{front:?}");
+        assert!((rear[0] - 520.0).abs() <= 4.0, "{rear:?}");
+        // Darker glass over x 400–520 (a rear door's privacy glass) is
+        // neither this glass nor paint: the belt runs on under it.
+        let (rgb, index) = estate(glass);
+        let tinted = Rgbf::from_fn(600, 300, |x, y| {
+            if (80..150).contains(&y) && (400..520).contains(&x) {
+                Rgb([0.2, 0.22, 0.3])
+            } else {
+                *rgb.get_pixel(x, y)
+            }
+        });
+        let (_, rear) = ends_of((tinted, index), 150.0, 515.0);
+        assert!((rear[0] - 515.0).abs() <= 4.0, "{rear:?}");
     }
 }

@@ -29,7 +29,8 @@
 //!    with the largest coverage (a dynamic programme over stations and
 //!    offsets); on the chosen placement, lines end at their corners and the
 //!    belt lies on the windows' lower edge ([`place`]) and runs to the
-//!    glass's ends ([`glass`]).
+//!    glass's ends, no farther ([`glass`]); the roof is the outline's top
+//!    ([`place`]).
 //! 7. [`fit`]: least-squares cubic Bézier chains.
 //!
 //! [`mod@detect`] strings the stages together — stages 1–4 once, 5–7 per
