@@ -158,9 +158,8 @@ impl Sides {
     /// Cuts each end of `t` back to its last station that
     /// [`holds`](Self::holds) where more than `gap` stations beyond it do
     /// not and at least half of those have paint above them (the colour
-    /// below the line, not the glass's): a sports car's belt traced on
-    /// along its rear deck, a hatchback's under its tail lamp, ends where
-    /// the glass above it does. Glass of another tint (a rear door's
+    /// below the line, not the glass's): a sports car's or a sedan's belt
+    /// traced on along its rear deck ends where the glass above it does. Glass of another tint (a rear door's
     /// privacy glass) is not paint, and a pillar inside the line has glass
     /// beyond it: both are kept. At most half of the line is cut.
     fn trim(&self, rgb: &Rgbf, t: &mut select::Traced, down: [f64; 2], side: f64, gap: usize) {
@@ -315,7 +314,7 @@ mod tests {
     }
 
     /// The belt's two ends after `to_glass_ends`, from a first trace over
-    /// x `x0`–`x1` on `picture`.
+    /// x `x0`–`x1` on the picture and edges given.
     fn ends_of((rgb, index): (Rgbf, PointIndex), x0: f64, x1: f64) -> ([f64; 2], [f64; 2]) {
         let frame = Frame::affine([0.0, 0.0], [400.0, 0.0], [0.0, 400.0]);
         let line = |y: f64, x0: f64, x1: f64| select::Traced {
