@@ -27,14 +27,27 @@
 /// 226, key points 1.09 / 1.07 / 1.21 and 1.26 / 1.13 / 1.18 % L,
 /// negatives rejected on seed 2 45 / 45 / 46 of 47; the real set the same
 /// but for its key points (1.60 / 1.76 / 1.70). 20 is best on seed 1 and
-/// between the others on seed 2. β, σ₀, the outlier share and the
-/// iterations have not been swept over the synthetic sets.
+/// between the others on seed 2. β and σ₀ are swept below; the outlier
+/// share and the iterations have not been swept over the synthetic sets.
 pub const CPD_LAMBDA: f64 = 20.0;
 
-/// See [`CPD_LAMBDA`].
+/// See [`CPD_LAMBDA`]. At 0.2 / 0.3 / 0.45 (2026-12-22, eleventh session,
+/// with the roof and belt-end steps, one run each): every target met 178
+/// / 193 / 182 of 279 (seed 1) and 161 / 162 / 166 of 253 (seed 2), roofs
+/// 174 / 179 / 162 and 154 / 155 / 153, belts 169 / 177 / 172 and 162 /
+/// 167 / 169, both wheels 251 / 253 / 250 and 225 / 225 / 226; the real
+/// set 2 / 3 / 3 of 6 with every line target (key points 1.68 / 1.76 /
+/// 1.45 % L). 0.3 is best on seed 1 and the real set; 0.45 gains 4 on
+/// seed 2 and loses 11 on seed 1.
 pub const CPD_BETA: f64 = 0.3;
 
-/// See [`CPD_LAMBDA`].
+/// See [`CPD_LAMBDA`]. At 0.015 / 0.03 / 0.06 (2026-12-22, eleventh
+/// session, as [`CPD_BETA`]'s runs): every target met 187 / 193 / 189 of
+/// 279 (seed 1) and 161 / 162 / 162 of 253 (seed 2), roofs 175 / 179 /
+/// 176 and 152 / 155 / 156, belts 179 / 177 / 177 and 165 / 167 / 169,
+/// both wheels 251 / 253 / 253 and 222 / 225 / 226, negatives rejected
+/// 21 / 21 / 20 of 21 and 44 / 45 / 45 of 47; the real set 3 of 6 at each
+/// (key points 1.46 / 1.76 / 1.35 % L). Flat within a few pictures.
 pub const CPD_SIGMA0: f64 = 0.03;
 
 /// See [`CPD_LAMBDA`].
