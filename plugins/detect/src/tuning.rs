@@ -634,8 +634,14 @@ pub const ON_TYRE: f64 = 0.03;
 /// A belt (a line held below another, `place::to_sill`) is traced again
 /// above its first trace, from its gap below the roof down to this far
 /// (wheelbases) above the first trace, clear of the edge it already
-/// holds. The first value tried, not swept.
-pub const SILL_CLEAR: f64 = 0.025;
+/// holds. At 0.015 / 0.025 (the first value tried) / 0.04 (2026-12-22,
+/// eleventh session, one run each, with the roof and belt-end steps):
+/// belts within 1.5 % L 179 / 177 / 173 of 230 (seed 1) and 169 / 167 /
+/// 159 of 207 (seed 2), the real set 5 / 4 / 4 of 6 (the orchard photo
+/// changes template at 0.015, its belt 10.4 → 0.7 % L); every target 194
+/// / 193 / 190 and 164 / 162 / 155; nothing else moved. 0.015 is best on
+/// all three; lower values were not tried.
+pub const SILL_CLEAR: f64 = 0.015;
 
 /// The share of the first trace's coverage the higher run must have to
 /// be the belt instead (`place::to_sill`). The first value tried; at 0.4
