@@ -27,8 +27,8 @@
 /// 226, key points 1.09 / 1.07 / 1.21 and 1.26 / 1.13 / 1.18 % L,
 /// negatives rejected on seed 2 45 / 45 / 46 of 47; the real set the same
 /// but for its key points (1.60 / 1.76 / 1.70). 20 is best on seed 1 and
-/// between the others on seed 2. β and σ₀ are swept below; the outlier
-/// share and the iterations have not been swept over the synthetic sets.
+/// between the others on seed 2. β, σ₀ and the outlier share are swept
+/// below; the iterations have not been swept over the synthetic sets.
 pub const CPD_LAMBDA: f64 = 20.0;
 
 /// See [`CPD_LAMBDA`]. At 0.2 / 0.3 / 0.45 (2026-12-22, eleventh session,
@@ -50,7 +50,13 @@ pub const CPD_BETA: f64 = 0.3;
 /// (key points 1.46 / 1.76 / 1.35 % L). Flat within a few pictures.
 pub const CPD_SIGMA0: f64 = 0.03;
 
-/// See [`CPD_LAMBDA`].
+/// See [`CPD_LAMBDA`]. At 0.4 / 0.6 / 0.8 (2026-12-22, eleventh
+/// session, with `SILL_CLEAR` still 0.025, one run each): every target
+/// met 191 / 193 / 185 of 279 (seed 1) and 160 / 162 / 165 of 253 (seed
+/// 2), roofs 177 / 179 / 173 and 156 / 155 / 158, rockers 198 / 198 / 193
+/// and 172 / 173 / 176, both wheels 252 / 253 / 254 and 226 / 225 / 225,
+/// negatives rejected on seed 2 45 / 45 / 44 of 47; the real set 3 of 6
+/// at each. Kept: 0.8 gains 3 on seed 2 and loses 8 on seed 1.
 pub const CPD_OUTLIERS: f64 = 0.6;
 
 /// See [`CPD_LAMBDA`].
