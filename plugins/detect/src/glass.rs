@@ -159,24 +159,20 @@ impl Sides {
     /// [`holds`](Self::holds) where more than `gap` stations beyond it do
     /// not and at least half of those have paint above them (the colour
     /// below the line, not the glass's): a sports car's or a sedan's belt
-    /// traced on along its rear deck ends where the glass above it does. Glass of another tint (a rear door's
-    /// privacy glass) is not paint, and a pillar inside the line has glass
-    /// beyond it: both are kept. At most half of the line is cut.
+    /// traced on along its rear deck ends where the glass above it does.
+    /// Glass of another tint (a rear door's privacy glass) is not paint,
+    /// and a pillar inside the line has glass beyond it: both are kept. At
+    /// most half of the line is cut.
     fn trim(&self, rgb: &Rgbf, t: &mut select::Traced, down: [f64; 2], side: f64, gap: usize) {
-        let n = t.points.len();
-        let held: Vec<bool> = t
-            .points
-            .iter()
-            .map(|p| self.holds(rgb, *p, down, side))
-            .collect();
-        let cut = |stations: &mut dyn Iterator<Item = (&bool, &[f64; 2])>| {
-            let run: Vec<[f64; 2]> = stations
-                .take_while(|(h, _)| !**h)
-                .map(|(_, p)| *p)
+        // The run of stations from one end that do not hold, and how many
+        // to cut there.
+        let cut = |stations: &mut dyn Iterator<Item = &[f64; 2]>| {
+            let run: Vec<&[f64; 2]> = stations
+                .take_while(|p| !self.holds(rgb, **p, down, side))
                 .collect();
             let painted = run
                 .iter()
-                .filter(|p| self.painted_over(rgb, **p, down, side))
+                .filter(|p| self.painted_over(rgb, ***p, down, side))
                 .count();
             if run.len() > gap && 2 * painted >= run.len() {
                 run.len()
@@ -184,8 +180,9 @@ impl Sides {
                 0
             }
         };
-        let tail = cut(&mut held.iter().zip(&t.points).rev());
-        let head = cut(&mut held.iter().zip(&t.points));
+        let n = t.points.len();
+        let tail = cut(&mut t.points.iter().rev());
+        let head = cut(&mut t.points.iter());
         if tail + head == 0 || 2 * (tail + head) > n {
             return;
         }
