@@ -81,7 +81,9 @@ pub struct Constraints {
     /// alongside its trace and up to this far (frame units) above it is
     /// taken instead where it backs enough of the trace's length. A van's
     /// or an SUV's side windows end a little under the roof, and their top
-    /// edge is often the stronger one (pale paint on a pale sky).
+    /// edge is often the stronger one (pale paint on a pale sky). On a
+    /// plain background the height search also holds these curves to the
+    /// silhouette's top.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub topmost: Option<f64>,
 }

@@ -26,7 +26,7 @@ use crate::facing::{Evidence, axle_vote, facing, headlamp_vote, lamp_vote, top_v
 use crate::fit::{dist, fit_chain};
 use crate::frame::Frame;
 use crate::hough::{self, Circle};
-use crate::place::{Fit, place, top_edges};
+use crate::place::{Fit, Picture, place, top_edges};
 use crate::quadric::{self, Piece};
 use crate::raster;
 use crate::select::{DistanceMap, EdgePoint, PointIndex};
@@ -533,12 +533,21 @@ fn finish(
     // A vehicle is longer than tall; a lamp or a sign on two round feet
     // is not ([`MAX_RISE`]). Only a plain background shows where the
     // object ends.
-    if let AnchorFound::Wheels(p) = &anchor {
+    let rises = match &anchor {
+        AnchorFound::Wheels(p) => rise_above(
+            &work.rgb,
+            [p.left.cx, p.left.cy],
+            [p.right.cx, p.right.cy],
+            crate::tuning::ROOF_SPAN,
+        ),
+        AnchorFound::Box(_) => None,
+    };
+    let (rise, roof_rise) = (rises.map(|r| r.object), rises.map(|r| r.roof));
+    if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
+        eprintln!("rise-trace {} {rise:?} roof {roof_rise:?}", template.id);
+    }
+    {
         let max_rise = crate::tuning::MAX_RISE;
-        let rise = rise_above(&work.rgb, [p.left.cx, p.left.cy], [p.right.cx, p.right.cy]);
-        if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
-            eprintln!("rise-trace {} {rise:?}", template.id);
-        }
         if let Some(rise) = rise
             && rise > max_rise
         {
@@ -636,9 +645,15 @@ fn finish(
         )],
     };
     // The two placements are independent: one per core.
+    let picture = Picture {
+        index: &index,
+        sparse: &sparse,
+        distances: &distances,
+        rise: roof_rise,
+    };
     let fits: Vec<Fit> = frames
         .into_par_iter()
-        .map(|(frame, side)| place(template, frame, side, &anchor, &index, &sparse, &distances))
+        .map(|(frame, side)| place(template, frame, side, &anchor, picture))
         .collect();
     clock.lap("register + select");
     let top_vote = top_vote(template, &fits, top_edges(&index, &anchor));

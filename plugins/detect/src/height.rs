@@ -2,9 +2,77 @@
 //! above the arches is stretched in height and leaned to the edges'
 //! chamfer distance ([`stretch`]); where the template names a waist, its
 //! glasshouse above it is then stretched on its own ([`glasshouse`]).
+//! On a plain background the silhouette's top says how tall the vehicle
+//! is, and both searches prefer the heights that agree with it ([`Rise`]).
 
 use crate::frame::Frame;
 use crate::select::DistanceMap;
+use crate::tuning::{RISE_SLACK, RISE_TOL};
+
+/// How far the silhouette rises above the wheel centres
+/// (`silhouette::rise_above`, wheelbases) and the template's points that
+/// should reach it: its `topmost` curves (the roof), between the axles.
+pub(crate) struct Rise {
+    pub(crate) at: f64,
+    pub(crate) top: Vec<[f64; 2]>,
+}
+
+impl Rise {
+    /// Whether the template's top, placed by `f`, is within [`RISE_TOL`]
+    /// of the silhouette's.
+    fn holds(&self, f: &Frame) -> bool {
+        let top = self
+            .top
+            .iter()
+            .map(|&p| f.lifted(p))
+            .filter(|p| (0.0..=1.0).contains(&p[0]))
+            .map(|p| -p[1])
+            .fold(f64::NEG_INFINITY, f64::max);
+        (top - self.at).abs() <= RISE_TOL
+    }
+}
+
+/// The cheapest frame of a search, and the cheapest whose top agrees with
+/// the silhouette's ([`Rise`]); the second wins where it costs at most
+/// [`RISE_SLACK`] times the first. Edges alone leave a roof's height
+/// ambiguous (the belt and the window sill are long straight edges too,
+/// and a stretch that puts the roof on the belt may cost less); where the
+/// silhouette is known it settles it, unless the edges clearly disagree
+/// (the silhouette's top is then something else: a pole, a gradient
+/// wall, paint the colour of the background).
+struct Best<'r> {
+    rise: Option<&'r Rise>,
+    any: (f32, Frame),
+    agreeing: Option<(f32, Frame)>,
+}
+
+impl<'r> Best<'r> {
+    fn new(rise: Option<&'r Rise>, cost: f32, f: Frame) -> Self {
+        let mut b = Self {
+            rise,
+            any: (cost, f),
+            agreeing: None,
+        };
+        b.offer(cost, f);
+        b
+    }
+
+    fn offer(&mut self, cost: f32, f: Frame) {
+        if cost < self.any.0 {
+            self.any = (cost, f);
+        }
+        if self.rise.is_some_and(|r| r.holds(&f)) && self.agreeing.is_none_or(|(c, _)| cost < c) {
+            self.agreeing = Some((cost, f));
+        }
+    }
+
+    fn frame(&self) -> Frame {
+        match self.agreeing {
+            Some((c, f)) if f64::from(c) <= RISE_SLACK * f64::from(self.any.0) => f,
+            _ => self.any.1,
+        }
+    }
+}
 
 /// The frame with the template's upper part — everything above `pivot`
 /// in frame y — stretched in height and leaned so that the template's
@@ -20,6 +88,7 @@ pub(crate) fn stretch(
     pivot: f64,
     samples: &[[f64; 2]],
     distances: &DistanceMap,
+    rise: Option<&Rise>,
 ) -> Frame {
     let with = |height: f64, lean: f64| Frame {
         pivot,
@@ -28,7 +97,7 @@ pub(crate) fn stretch(
         ..frame
     };
     let cost = |f: &Frame| chamfer_cost(f, samples, distances);
-    let mut best = (cost(&frame), frame);
+    let mut best = Best::new(rise, cost(&frame), frame);
     // Upper part 0.45 to 2.5 times the template's height: at 0.45 the
     // template's roof is at a convertible's windscreen top; lower, a load
     // bed or bonnet line could pass for the roof.
@@ -37,12 +106,10 @@ pub(crate) fn stretch(
     for h in heights() {
         for s in leans() {
             let f = with(h, s);
-            let c = cost(&f);
-            if c < best.0 {
-                best = (c, f);
-            }
+            best.offer(cost(&f), f);
         }
     }
+    let found = best.frame();
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         let row: Vec<String> = heights()
             .map(|h| {
@@ -53,14 +120,16 @@ pub(crate) fn stretch(
             })
             .collect();
         eprintln!(
-            "stretch u={:?}: height {:.2} lean {:.2}; cost/1000 by height {}",
+            "stretch u={:?}: height {:.2} lean {:.2} (rise {:?}, edges alone {:.2}); cost/1000 by height {}",
             frame.u.map(f64::round),
-            best.1.height,
-            best.1.lean,
+            found.height,
+            found.lean,
+            rise.map(|r| r.at),
+            best.any.1.height,
             row.join(" ")
         );
     }
-    best.1
+    found
 }
 
 /// The sum of squared distances from the template's points, placed by
@@ -88,9 +157,10 @@ pub(crate) fn glasshouse(
     waist: f64,
     samples: &[[f64; 2]],
     distances: &DistanceMap,
+    rise: Option<&Rise>,
 ) -> Frame {
     let cost = |f: &Frame| chamfer_cost(f, samples, distances);
-    let mut best = (cost(&frame), frame);
+    let mut best = Best::new(rise, cost(&frame), frame);
     for k in 0..=41 {
         let height = 0.45 + 0.05 * k as f64;
         for q in [1.0, 1.15, 1.3, 1.5, 1.75, 2.0, 2.3, 2.6] {
@@ -100,31 +170,86 @@ pub(crate) fn glasshouse(
                 upper: q * height,
                 ..frame
             };
-            let c = cost(&f);
-            if c < best.0 {
-                best = (c, f);
-            }
+            best.offer(cost(&f), f);
         }
     }
+    let found = best.frame();
     for k in -5..=5 {
         let f = Frame {
             lean: 0.05 * k as f64,
-            ..best.1
+            ..found
         };
-        let c = cost(&f);
-        if c < best.0 {
-            best = (c, f);
-        }
+        best.offer(cost(&f), f);
     }
+    let found = best.frame();
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         eprintln!(
             "glasshouse: height {:.2} upper {:.2} lean {:.2}, cost {:.0} (single stretch {:.0})",
-            best.1.height,
-            best.1.upper,
-            best.1.lean,
-            best.0,
+            found.height,
+            found.upper,
+            found.lean,
+            cost(&found),
             cost(&frame)
         );
     }
-    best.1
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::select::EdgePoint;
+
+    /// Horizontal edges from x = 60 to 540 px at pixel rows `rows`; the
+    /// frame puts its wheelbase (400 px) from x = 100 and its y = 0 at
+    /// row 500.
+    fn lines(rows: &[usize]) -> DistanceMap {
+        let pts: Vec<EdgePoint> = rows
+            .iter()
+            .flat_map(|&y| {
+                (60..540).map(move |x| EdgePoint {
+                    pos: [x as f64, y as f64],
+                    tangent: [1.0, 0.0],
+                })
+            })
+            .collect();
+        DistanceMap::new(&pts, 700, 700)
+    }
+
+    /// A template of a roof at −0.5 (21 points) over a belt at −0.3 (16);
+    /// the picture's roof is 2 px higher, its belt where the template's
+    /// is, and a sill 2 px under where a squeezed template (height 0.5)
+    /// puts the belt, with the roof on the picture's belt. By edges alone
+    /// the squeeze costs less (16 points 2 px off against 21): the roof
+    /// is put on the belt. The silhouette's top at the roof settles it.
+    #[test]
+    fn the_silhouettes_top_holds_the_roof_at_its_height() {
+        let frame = Frame::affine([100.0, 500.0], [400.0, 0.0], [0.0, 400.0]);
+        let roof: Vec<[f64; 2]> = (0..=20).map(|k| [k as f64 / 20.0, -0.5]).collect();
+        let belt = (4..=19).map(|k| [k as f64 / 20.0, -0.3]);
+        let samples: Vec<[f64; 2]> = roof.iter().copied().chain(belt).collect();
+        let distances = lines(&[298, 380, 422]);
+        let pivot = -0.1;
+        let roof_at = |f: &Frame| -f.lifted([0.5, -0.5])[1];
+        let alone = stretch(frame, pivot, &samples, &distances, None);
+        assert!(
+            (roof_at(&alone) - 0.3).abs() < 1e-9,
+            "edges alone put the roof at {:.2}, not on the belt",
+            roof_at(&alone)
+        );
+        let rise = |at| Rise {
+            at,
+            top: roof.clone(),
+        };
+        let held = stretch(frame, pivot, &samples, &distances, Some(&rise(0.5)));
+        assert!(
+            (roof_at(&held) - 0.5).abs() < 1e-9,
+            "roof at {:.2}",
+            roof_at(&held)
+        );
+        // A silhouette whose top no frame near the edges reaches (a pole
+        // behind the car) is overruled by them.
+        let pole = stretch(frame, pivot, &samples, &distances, Some(&rise(0.9)));
+        assert!((roof_at(&pole) - 0.3).abs() < 1e-9, "{:.2}", roof_at(&pole));
+    }
 }

@@ -7,9 +7,10 @@ use restyle_sdk::template::{Anchor, Orientation, Template};
 
 use crate::anchor::AnchorFound;
 use crate::frame::Frame;
-use crate::height::{glasshouse, stretch};
+use crate::height::{Rise, glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
+use crate::tuning::RISE_RANGE;
 use crate::tuning::{
     ARCH_TOP, CORNER_ARM, CORNER_GAP, CORNER_REACH, CORNER_TURN, CPD_BETA, CPD_ITERATIONS,
     CPD_LAMBDA, CPD_OUTLIERS, CPD_REACH, CPD_SIGMA0, SILL_CLEAR, SILL_FOUND, SILL_SHARE, TOP_GAP,
@@ -24,7 +25,8 @@ pub(crate) struct Fit {
     pub(crate) score: f64,
     pub(crate) front_is: &'static str,
     /// Root-mean-square distance (frame units, capped at 0.05) from the
-    /// template's samples to the nearest edge after the height search:
+    /// template's samples to the nearest edge after the height search by
+    /// edges alone (not held to the silhouette's top, `height::Rise`):
     /// how well the shape fits before the non-rigid step bends it.
     pub(crate) chamfer: f64,
 }
@@ -153,17 +155,34 @@ fn rejoin(
     replace(traced, redone);
 }
 
+/// What a placement is made against: the picture's edge points (all of
+/// them indexed, a sparse share for registration, their distance map)
+/// and, on a plain background, how far the roof rises above the wheel
+/// centres (`silhouette::Rise::roof`, wheelbases).
+#[derive(Clone, Copy)]
+pub(crate) struct Picture<'a> {
+    pub(crate) index: &'a PointIndex,
+    pub(crate) sparse: &'a [EdgePoint],
+    pub(crate) distances: &'a DistanceMap,
+    pub(crate) rise: Option<f64>,
+}
+
 /// Place the template by `frame`, register it, and trace every curve.
 pub(crate) fn place(
     template: &Template,
     frame: Frame,
     side: &'static str,
     anchor: &AnchorFound,
-    index: &PointIndex,
-    sparse: &[EdgePoint],
-    distances: &DistanceMap,
+    picture: Picture,
 ) -> Fit {
+    let Picture {
+        index,
+        sparse,
+        distances,
+        rise,
+    } = picture;
     let mut frame = frame;
+    let mut alone = frame;
     let scale = frame.scale();
     let mut samples: Vec<[f64; 2]> = Vec::new();
     let mut dirs: Vec<[f64; 2]> = Vec::new();
@@ -183,18 +202,44 @@ pub(crate) fn place(
         // low sports car). Search those two by chamfer distance before the
         // non-rigid step; then the glasshouse's height on its own, where
         // the template has one (a van's windows over a car's body).
+        // The silhouette's top, where it is known, is the roof's.
+        let rise = rise
+            .filter(|at| RISE_RANGE[0] <= *at && *at <= RISE_RANGE[1])
+            .map(|at| Rise {
+                at,
+                top: template
+                    .curves
+                    .iter()
+                    .filter(|c| c.constraints.topmost.is_some())
+                    .flat_map(|c| c.chain().sample_by_arc_step(0.03))
+                    .map(|s| [s.point.x, s.point.y])
+                    .collect(),
+            });
+        let rise = rise.as_ref().filter(|r| !r.top.is_empty());
         let pivot = -ARCH_TOP * radius;
-        frame = stretch(frame, pivot, &samples, distances);
-        // A waist below the arches' tops would tear the frame apart
-        // there: it is taken at the pivot at the lowest.
-        if let Some(waist) = *waist {
-            frame = glasshouse(frame, waist.min(pivot), &samples, distances);
-        }
+        let searched = |rise: Option<&Rise>| {
+            let f = stretch(frame, pivot, &samples, distances, rise);
+            // A waist below the arches' tops would tear the frame apart
+            // there: it is taken at the pivot at the lowest.
+            match *waist {
+                Some(waist) => glasshouse(f, waist.min(pivot), &samples, distances, rise),
+                None => f,
+            }
+        };
+        // The facing is weighed by the edges alone: held to the
+        // silhouette's top, the wrong facing's placement can fit as well
+        // as the right one's (a bus is a box either way).
+        alone = searched(None);
+        frame = if rise.is_some() {
+            searched(rise)
+        } else {
+            alone
+        };
     }
     let far = (0.05 * scale) as f32;
     let chamfer = (samples
         .iter()
-        .map(|&p| f64::from(distances.at(frame.apply(p), far)).powi(2))
+        .map(|&p| f64::from(distances.at(alone.apply(p), far)).powi(2))
         .sum::<f64>()
         / samples.len().max(1) as f64)
         .sqrt()

@@ -33,10 +33,22 @@ pub(crate) fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
 /// border is plain: at least [`PLAIN_BORDER`] of its pixels within the
 /// silhouette threshold of that colour (a cut-out's backdrop, a studio
 /// wall; not a street).
+/// Each border pixel is compared by its 3×3 mean, as in [`rise_above`]:
+/// a noisy backdrop is still plain.
 fn plain_background(rgb: &raster::Rgbf) -> Option<[f32; 3]> {
-    let (bg, border) = border_colour(rgb);
-    let near = border.iter().filter(|p| differs(p, &bg) <= DIFFERS).count();
-    (near as f64 >= PLAIN_BORDER * border.len() as f64).then_some(bg)
+    let (bg, _) = border_colour(rgb);
+    let (w, h) = (rgb.width() as i64, rgb.height() as i64);
+    let border = (0..w)
+        .flat_map(|x| [(x, 0), (x, h - 1)])
+        .chain((0..h).flat_map(|y| [(0, y), (w - 1, y)]));
+    let (mut near, mut all) = (0usize, 0usize);
+    for (x, y) in border {
+        all += 1;
+        if differs(&mean3(rgb, x, y), &bg) <= DIFFERS {
+            near += 1;
+        }
+    }
+    (near as f64 >= PLAIN_BORDER * all as f64).then_some(bg)
 }
 
 /// The median colour of the picture's border, channel by channel, and
@@ -75,11 +87,32 @@ fn differs(p: &[f32; 3], bg: &[f32; 3]) -> f32 {
 }
 
 /// How far the object standing on two wheels rises above their centres,
-/// in wheelbases, on a plain background (`None` on any other): the rows
-/// above the wheels, between their centres, in which at least 3 % of the
-/// columns differ from the background, followed upward across gaps of at
-/// most a tenth of a wheelbase.
-pub(crate) fn rise_above(rgb: &raster::Rgbf, left: [f64; 2], right: [f64; 2]) -> Option<f64> {
+/// in wheelbases, on a plain background (`None` on any other).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Rise {
+    /// The rows above the wheels, between their centres, in which at
+    /// least 3 % of the columns differ from the background, followed
+    /// upward across gaps of at most a tenth of a wheelbase: anything as
+    /// wide as a lamp post.
+    pub(crate) object: f64,
+    /// The same rows where their differing columns also span `span` of
+    /// the wheelbase, from the first to the last: as wide as a roof,
+    /// through side windows the colour of the backdrop (only their
+    /// pillars differ), but not a pole behind the car.
+    pub(crate) roof: f64,
+}
+
+/// The [`Rise`] of the object on wheels centred at `left` and `right`.
+/// Each pixel is compared by the mean of its 3×3 neighbourhood: single
+/// noisy pixels on a plain backdrop are not the object (at σ 12 of 255
+/// about a quarter of them differ, and every row above a van counted as
+/// the van).
+pub(crate) fn rise_above(
+    rgb: &raster::Rgbf,
+    left: [f64; 2],
+    right: [f64; 2],
+    span: f64,
+) -> Option<Rise> {
     let bg = plain_background(rgb)?;
     let (w, h) = (rgb.width() as i64, rgb.height() as i64);
     let wheelbase = (right[0] - left[0]).hypot(right[1] - left[1]);
@@ -91,23 +124,52 @@ pub(crate) fn rise_above(rgb: &raster::Rgbf, left: [f64; 2], right: [f64; 2]) ->
     if x1 <= x0 || wheelbase < 1.0 || base <= 0 {
         return None;
     }
-    let min = ((x1 - x0 + 1) as f64 * 0.03).ceil() as usize;
+    let columns = (x1 - x0 + 1) as f64;
+    let min = (columns * 0.03).ceil() as usize;
     let gap = (0.1 * wheelbase).ceil() as i64;
-    let (mut top, mut empty) = (base.min(h - 1), 0);
-    let mut y = base.min(h - 1);
-    while y >= 0 && empty <= gap {
-        let on = (x0..=x1)
-            .filter(|&x| differs(&rgb.get_pixel(x as u32, y as u32).0, &bg) > DIFFERS)
-            .count();
-        if on >= min {
-            top = y;
-            empty = 0;
-        } else {
-            empty += 1;
+    let start = base.min(h - 1);
+    // Object, then roof: the highest row that counts, and the rows since.
+    let (mut top, mut empty) = ([start; 2], [0i64; 2]);
+    let mut y = start;
+    while y >= 0 && empty.iter().any(|&e| e <= gap) {
+        let on: Vec<i64> = (x0..=x1)
+            .filter(|&x| differs(&mean3(rgb, x, y), &bg) > DIFFERS)
+            .collect();
+        let wide = on.len() >= min;
+        let spans = wide && (on[on.len() - 1] - on[0]) as f64 >= span * columns;
+        for (k, counts) in [wide, spans].into_iter().enumerate() {
+            if empty[k] > gap {
+                continue;
+            }
+            if counts {
+                top[k] = y;
+                empty[k] = 0;
+            } else {
+                empty[k] += 1;
+            }
         }
         y -= 1;
     }
-    Some((base - top) as f64 / wheelbase)
+    let [object, roof] = top.map(|t| (base - t) as f64 / wheelbase);
+    Some(Rise { object, roof })
+}
+
+/// The mean colour of the 3×3 neighbourhood of (x, y), clipped to the
+/// picture.
+fn mean3(rgb: &raster::Rgbf, x: i64, y: i64) -> [f32; 3] {
+    let (w, h) = (rgb.width() as i64, rgb.height() as i64);
+    let mut m = [0.0f32; 3];
+    let mut n = 0.0f32;
+    for yy in (y - 1).max(0)..=(y + 1).min(h - 1) {
+        for xx in (x - 1).max(0)..=(x + 1).min(w - 1) {
+            let p = rgb.get_pixel(xx as u32, yy as u32).0;
+            for c in 0..3 {
+                m[c] += p[c];
+            }
+            n += 1.0;
+        }
+    }
+    m.map(|v| v / n)
 }
 
 #[cfg(test)]
@@ -126,9 +188,10 @@ mod tests {
     #[test]
     fn a_tall_thing_rises_further_than_a_car() {
         let (l, r) = ([100.0, 150.0], [200.0, 150.0]);
-        let car = rise_above(&standing(50), l, r).unwrap();
+        let rise = |p: &raster::Rgbf| rise_above(p, l, r, 0.4).map(|r| r.object);
+        let car = rise(&standing(50)).unwrap();
         assert!((car - 0.5).abs() < 0.02, "{car}");
-        let lamp = rise_above(&standing(140), l, r).unwrap();
+        let lamp = rise(&standing(140)).unwrap();
         assert!((lamp - 1.4).abs() < 0.02, "{lamp}");
         // A gap of more than a tenth of a wheelbase ends the object: a
         // sign hung above a car is not the car.
@@ -138,11 +201,51 @@ mod tests {
                 sign.put_pixel(x, y, image::Rgb([0.0; 3]));
             }
         }
-        assert!((rise_above(&sign, l, r).unwrap() - 0.5).abs() < 0.02);
+        assert!((rise(&sign).unwrap() - 0.5).abs() < 0.02);
         // A busy border is no plain background: nothing is said.
         let street = raster::Rgbf::from_fn(300, 400, |x, y| {
             image::Rgb([((x * 7 + y * 13) % 17) as f32 / 17.0; 3])
         });
-        assert_eq!(rise_above(&street, l, r), None);
+        assert_eq!(rise(&street), None);
+    }
+
+    /// A roof is as wide as a good part of the wheelbase; a pole behind
+    /// the car is not, and speckle noise on the backdrop is nothing.
+    #[test]
+    fn a_roof_rises_as_far_as_its_width_does() {
+        let (l, r) = ([100.0, 150.0], [200.0, 150.0]);
+        let mut car = standing(50);
+        for y in 0..150 {
+            for x in 140..146 {
+                car.put_pixel(x, y, image::Rgb([0.2; 3]));
+            }
+        }
+        let both = rise_above(&car, l, r, 0.4).unwrap();
+        assert!((both.object - 1.5).abs() < 0.02, "{both:?}");
+        assert!((both.roof - 0.5).abs() < 0.02, "{both:?}");
+        // Side windows the colour of the backdrop, 0.3 wheelbases tall
+        // (more than the gap), between pillars 4 px wide: the roof is
+        // still the roof.
+        let mut glass = standing(50);
+        for y in 112..142 {
+            for x in 60..240 {
+                if !(100..104).contains(&x) && !(150..154).contains(&x) && !(196..200).contains(&x)
+                {
+                    glass.put_pixel(x, y, image::Rgb([1.0; 3]));
+                }
+            }
+        }
+        let through = rise_above(&glass, l, r, 0.4).unwrap();
+        assert!((through.roof - 0.5).abs() < 0.02, "{through:?}");
+        // One backdrop pixel in each 3×3 block off by 0.2 in each
+        // channel: each one differs from the background, no 3×3 mean does.
+        let mut noisy = standing(50);
+        for (x, y, p) in noisy.enumerate_pixels_mut() {
+            if x % 3 == 0 && y % 3 == 0 && p.0[0] > 0.9 {
+                p.0 = [0.8; 3];
+            }
+        }
+        let rise = rise_above(&noisy, l, r, 0.4).unwrap();
+        assert!((rise.object - 0.5).abs() < 0.02, "{rise:?}");
     }
 }

@@ -360,7 +360,9 @@ pub const TYRE_FLANK_SHARE: f64 = 0.5;
 /// tallest allows for a roof load or a tight crop. A lamp or a sign on two
 /// round feet rises 3-5. Off / on: negatives rejected 17 / 20 of 21 on
 /// seed 1 and 42 / 44 of 47 on seed 2, every vehicle figure unchanged;
-/// the rises measured are in docs/benchmarks.md.
+/// the rises measured are in docs/benchmarks.md. Since the twelfth
+/// session the rise compares 3×3 means (noise on a plain backdrop read
+/// as the object up to the picture's top); no negative changed.
 pub const MAX_RISE: f64 = 2.0;
 
 /// Longest a vehicle is, in wheelbases (outer axles), on a plain
@@ -675,6 +677,55 @@ pub const TOP_GAP: f64 = 0.008;
 /// 178 / 179 / 179 of 230 (seed 1), 157 / 155 / 154 of 207 (seed 2), the
 /// real set 4 of 5 at each (2026-12-22, eleventh session): flat.
 pub const TOP_SHARE: f64 = 0.7;
+
+/// The height search prefers frames whose roof (the template's `topmost`
+/// curves between the axles) lies within this many wheelbases of the
+/// silhouette's top on a plain background (`height::Rise`). Measured
+/// over the synthetic sets' car pictures with a plain background, the
+/// silhouette's top (`silhouette::Rise::roof`, within [`RISE_RANGE`]) is
+/// within 0.03 wheelbases of the truth's on 151 of 191 and within 0.06 on
+/// 175 (2026-12-22, twelfth session, `ROOF_SPAN` 0.4; the pickups' short
+/// cabs were the most of the rest, hence 0.25). Every target met at
+/// 0.04 / 0.06 / 0.1 (one run each, `RISE_SLACK` 1.5): 197 / 196 / 195 of
+/// 279 (seed 1) and 169 / 170 / 170 of 253 (seed 2), roofs 185 / 184 /
+/// 185 and 161 / 161 / 161, belts 185 / 186 / 183 and 174 / 175 / 175,
+/// the real set 3 of 6 at each (none of its pictures changed). Flat; the
+/// middle kept. Before the rule: 194 and 164, roofs 179 and 155. See
+/// docs/benchmarks.md, "The roof at the silhouette's top".
+pub const RISE_TOL: f64 = 0.06;
+
+/// The silhouette's rise above the wheel centres (wheelbases) that can be
+/// a car's roof: below, the silhouette stopped short (paint or a line
+/// drawing's inside the colour of the backdrop: 24 of the synthetic sets'
+/// 215 plain-background car pictures read 0.09–0.18); above, it took
+/// something else. Not tuned: the lowest sports cars' roofs are about
+/// 0.28 wheelbases above their wheel centres, tall vans' and
+/// double-deckers' about 0.7.
+pub const RISE_RANGE: [f64; 2] = [0.25, 1.0];
+
+/// How much of the wheelbase a row of the silhouette must span, from its
+/// first differing column to its last, to be the roof's
+/// (`silhouette::Rise::roof`). Not tuned on pictures: a pickup's cab roof
+/// spans about 0.3 of its wheelbase between the axles, a car's roof and
+/// glasshouse more, a pole or a mast behind it a few per cent. At 0.4
+/// the pickups' silhouette tops read 0.05–0.15 wheelbases low (10 of the
+/// 16 farther than 0.06 from the truth); counting differing columns
+/// instead of their span (20 % of them) stopped at the belt where the
+/// side windows are the backdrop's colour (a dark cartoon in a dark
+/// studio).
+pub const ROOF_SPAN: f64 = 0.25;
+
+/// ... where the cheapest such frame costs at most this many times the
+/// cheapest of all (`height::Rise`). At 1.25 / 1.5 / 2.0 (an earlier
+/// version of the rule: columns counted, not spanned, no 3×3 mean,
+/// `RISE_TOL` 0.04; 2026-12-22, one run each): every target 193 / 194 /
+/// 194 of 279 (seed 1) and 170 at each of 253 (seed 2), roofs 181 / 183 /
+/// 183 and 162 at each, the real set unchanged. Not swept again with the
+/// shipped rule. Traced on nine pictures, the agreeing frame's cost over
+/// the cheapest was 1.0–1.3 where the rule mended the roof, 1.1–3.6 where
+/// the silhouette's top was far above it (a pole, heavy noise; hence
+/// [`RISE_RANGE`]'s cap).
+pub const RISE_SLACK: f64 = 1.5;
 
 /// A line held below another that was not found where it was placed is
 /// looked for again between the gap under the line above and as far below

@@ -77,7 +77,11 @@ fn score(
         }
         if let Some(d) = found.wheels.get(k) {
             ce.push(dist(back([d.cx, d.cy]), [cx, cy]) / width * 100.0);
-            re.push((back_length(d.r) - r).abs() / r * 100.0);
+            let signed = (back_length(d.r) - r) / r * 100.0;
+            re.push(signed.abs());
+            if std::env::var_os("RESTYLE_EVAL_KP_XY").is_some() {
+                eprintln!("RADIUS\t{k}\t{signed:.2}");
+            }
         }
     }
     let kps = &truth["keypoints"];
@@ -204,7 +208,9 @@ options:
 
 With RESTYLE_EVAL_KP_XY=1 set, each key point's signed x error (positive
 towards the truth's rear) and y error (positive down), in % of length, also
-goes to stderr as a tab-separated KPXY line, for tallies of one's own.
+goes to stderr as a tab-separated KPXY line, for tallies of one's own;
+each wheel's signed radius error (% of the true tyre radius, positive when
+too large) as a RADIUS line.
 
 synth: draws N synthetic side views (default 300) from seed S (default 1)
 into DIR with exact ground truth; --max-width caps their width.
