@@ -683,9 +683,9 @@ pub const TOP_SHARE: f64 = 0.7;
 /// silhouette's top on a plain background (`height::Rise`). Measured
 /// over the synthetic sets' car pictures with a plain background, the
 /// silhouette's top (`silhouette::Rise::roof`, within [`RISE_RANGE`]) is
-/// within 0.03 wheelbases of the truth's on 151 of 191 and within 0.06 on
-/// 175 (2026-12-22, twelfth session, `ROOF_SPAN` 0.4; the pickups' short
-/// cabs were the most of the rest, hence 0.25). Every target met at
+/// within 0.03 wheelbases of the truth's on 187 of 193 and within 0.06 on
+/// 189 (2026-12-22, twelfth session; the other four are noisy pictures
+/// read 0.13–0.57 too high). Every target met at
 /// 0.04 / 0.06 / 0.1 (one run each, `RISE_SLACK` 1.5): 197 / 196 / 195 of
 /// 279 (seed 1) and 169 / 170 / 170 of 253 (seed 2), roofs 185 / 184 /
 /// 185 and 161 / 161 / 161, belts 185 / 186 / 183 and 174 / 175 / 175,
@@ -696,9 +696,9 @@ pub const RISE_TOL: f64 = 0.06;
 
 /// The silhouette's rise above the wheel centres (wheelbases) that can be
 /// a car's roof: below, the silhouette stopped short (paint or a line
-/// drawing's inside the colour of the backdrop: 24 of the synthetic sets'
+/// drawing's inside the colour of the backdrop: 22 of the synthetic sets'
 /// 215 plain-background car pictures read 0.09–0.18); above, it took
-/// something else. Not tuned: the lowest sports cars' roofs are about
+/// something else (noise). Not tuned: the lowest sports cars' roofs are about
 /// 0.28 wheelbases above their wheel centres, tall vans' and
 /// double-deckers' about 0.7.
 pub const RISE_RANGE: [f64; 2] = [0.25, 1.0];
@@ -708,7 +708,7 @@ pub const RISE_RANGE: [f64; 2] = [0.25, 1.0];
 /// (`silhouette::Rise::roof`). Not tuned on pictures: a pickup's cab roof
 /// spans about 0.3 of its wheelbase between the axles, a car's roof and
 /// glasshouse more, a pole or a mast behind it a few per cent. At 0.4
-/// the pickups' silhouette tops read 0.05–0.15 wheelbases low (10 of the
+/// the pickups' silhouette tops read 0.05–0.15 wheelbases low (12 of the
 /// 16 farther than 0.06 from the truth); counting differing columns
 /// instead of their span (20 % of them) stopped at the belt where the
 /// side windows are the backdrop's colour (a dark cartoon in a dark
