@@ -9,7 +9,7 @@ use crate::raster;
 /// of the image border), ignoring rows and columns with only specks.
 pub(crate) fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
-    let (bg, _) = border_colour(rgb);
+    let bg = border_colour(rgb);
     let mut rows = vec![0usize; h];
     let mut cols = vec![0usize; w];
     for (x, y, p) in rgb.enumerate_pixels() {
@@ -31,29 +31,37 @@ pub(crate) fn silhouette_box(rgb: &raster::Rgbf) -> Option<[f64; 4]> {
 
 /// The background colour (the median of the border) and whether the
 /// border is plain: at least [`PLAIN_BORDER`] of its pixels within the
-/// silhouette threshold of that colour (a cut-out's backdrop, a studio
-/// wall; not a street).
-/// Each border pixel is compared by its 3×3 mean, as in [`rise_above`]:
-/// a noisy backdrop is still plain.
+/// silhouette threshold of that colour (a cut-out's backdrop, a plain
+/// wall; not a street, nor a studio's graded wall and floor). Each border
+/// pixel is compared by its 3×3 mean, as in [`rise_above`]: a noisy
+/// backdrop is still plain. The bottom border is left out: a vehicle's
+/// ground shadow often runs off the bottom of a tight crop (5 of the
+/// synthetic sets' 63 plain backdrops failed for it).
 fn plain_background(rgb: &raster::Rgbf) -> Option<[f32; 3]> {
-    let (bg, _) = border_colour(rgb);
     let (w, h) = (rgb.width() as i64, rgb.height() as i64);
-    let border = (0..w)
-        .flat_map(|x| [(x, 0), (x, h - 1)])
-        .chain((0..h).flat_map(|y| [(0, y), (w - 1, y)]));
-    let (mut near, mut all) = (0usize, 0usize);
-    for (x, y) in border {
-        all += 1;
-        if differs(&mean3(rgb, x, y), &bg) <= DIFFERS {
-            near += 1;
-        }
-    }
-    (near as f64 >= PLAIN_BORDER * all as f64).then_some(bg)
+    let border: Vec<[f32; 3]> = (0..w)
+        .map(|x| (x, 0))
+        .chain((0..h).flat_map(|y| [(0, y), (w - 1, y)]))
+        .map(|(x, y)| mean3(rgb, x, y))
+        .collect();
+    let bg = median(&border);
+    let near = border.iter().filter(|p| differs(p, &bg) <= DIFFERS).count();
+    (near as f64 >= PLAIN_BORDER * border.len() as f64).then_some(bg)
 }
 
-/// The median colour of the picture's border, channel by channel, and
-/// the border's pixels.
-fn border_colour(rgb: &raster::Rgbf) -> ([f32; 3], Vec<[f32; 3]>) {
+/// The median colour of `pixels`, channel by channel.
+fn median(pixels: &[[f32; 3]]) -> [f32; 3] {
+    let mut bg = [0.0f32; 3];
+    for (c, v) in bg.iter_mut().enumerate() {
+        let mut ch: Vec<f32> = pixels.iter().map(|p| p[c]).collect();
+        ch.sort_by(f32::total_cmp);
+        *v = ch[ch.len() / 2];
+    }
+    bg
+}
+
+/// The median colour of the picture's border, channel by channel.
+fn border_colour(rgb: &raster::Rgbf) -> [f32; 3] {
     let (w, h) = (rgb.width(), rgb.height());
     let mut border: Vec<[f32; 3]> = Vec::new();
     for x in 0..w {
@@ -64,13 +72,7 @@ fn border_colour(rgb: &raster::Rgbf) -> ([f32; 3], Vec<[f32; 3]>) {
         border.push(rgb.get_pixel(0, y).0);
         border.push(rgb.get_pixel(w - 1, y).0);
     }
-    let mut bg = [0.0f32; 3];
-    for (c, v) in bg.iter_mut().enumerate() {
-        let mut ch: Vec<f32> = border.iter().map(|p| p[c]).collect();
-        ch.sort_by(f32::total_cmp);
-        *v = ch[ch.len() / 2];
-    }
-    (bg, border)
+    median(&border)
 }
 
 /// Summed absolute channel difference above which a pixel is the
@@ -247,5 +249,15 @@ mod tests {
         }
         let rise = rise_above(&noisy, l, r, 0.4).unwrap();
         assert!((rise.object - 0.5).abs() < 0.02, "{rise:?}");
+        // A ground shadow running off the bottom of the picture leaves
+        // the backdrop plain.
+        let mut shadow = standing(50);
+        for y in 380..400 {
+            for x in 0..300 {
+                shadow.put_pixel(x, y, image::Rgb([0.5; 3]));
+            }
+        }
+        let rise = rise_above(&shadow, l, r, 0.4).expect("a plain backdrop");
+        assert!((rise.roof - 0.5).abs() < 0.02, "{rise:?}");
     }
 }
