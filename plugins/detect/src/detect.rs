@@ -546,18 +546,16 @@ fn finish(
     if std::env::var_os("RESTYLE_DETECT_TRACE").is_some() {
         eprintln!("rise-trace {} {rise:?} roof {roof_rise:?}", template.id);
     }
+    let max_rise = crate::tuning::MAX_RISE;
+    if let Some(rise) = rise
+        && rise > max_rise
     {
-        let max_rise = crate::tuning::MAX_RISE;
-        if let Some(rise) = rise
-            && rise > max_rise
-        {
-            out.warnings.push(format!(
-                "the object rises {rise:.1} wheelbases above its wheels (a vehicle at most \
-                 {max_rise:.1}): not a {}",
-                template.kind
-            ));
-            return Err(Box::new(out));
-        }
+        out.warnings.push(format!(
+            "the object rises {rise:.1} wheelbases above its wheels (a vehicle at most \
+             {max_rise:.1}): not a {}",
+            template.kind
+        ));
+        return Err(Box::new(out));
     }
     let mut pieces = shared.pieces.clone();
     // Edges inside the wheels are rims and spokes, not body lines.

@@ -3,7 +3,7 @@
 //! chamfer distance ([`stretch`]); where the template names a waist, its
 //! glasshouse above it is then stretched on its own ([`glasshouse`]).
 //! On a plain background the silhouette's top says how tall the vehicle
-//! is, and both searches prefer the heights that agree with it ([`Rise`]).
+//! is, and both searches prefer the heights that agree with it ([`RoofHold`]).
 
 use crate::frame::Frame;
 use crate::select::DistanceMap;
@@ -12,12 +12,12 @@ use crate::tuning::{RISE_SLACK, RISE_TOL};
 /// How far the silhouette rises above the wheel centres
 /// (`silhouette::rise_above`, wheelbases) and the template's points that
 /// should reach it: its `topmost` curves (the roof), between the axles.
-pub(crate) struct Rise {
+pub(crate) struct RoofHold {
     pub(crate) at: f64,
     pub(crate) top: Vec<[f64; 2]>,
 }
 
-impl Rise {
+impl RoofHold {
     /// Whether the template's top, placed by `f`, is within [`RISE_TOL`]
     /// of the silhouette's.
     fn holds(&self, f: &Frame) -> bool {
@@ -33,7 +33,7 @@ impl Rise {
 }
 
 /// The cheapest frame of a search, and the cheapest whose top agrees with
-/// the silhouette's ([`Rise`]); the second wins where it costs at most
+/// the silhouette's ([`RoofHold`]); the second wins where it costs at most
 /// [`RISE_SLACK`] times the first. Edges alone leave a roof's height
 /// ambiguous (the belt and the window sill are long straight edges too,
 /// and a stretch that puts the roof on the belt may cost less); where the
@@ -41,13 +41,13 @@ impl Rise {
 /// (the silhouette's top is then something else: a pole, a gradient
 /// wall, paint the colour of the background).
 struct Best<'r> {
-    rise: Option<&'r Rise>,
+    rise: Option<&'r RoofHold>,
     any: (f32, Frame),
     agreeing: Option<(f32, Frame)>,
 }
 
 impl<'r> Best<'r> {
-    fn new(rise: Option<&'r Rise>, cost: f32, f: Frame) -> Self {
+    fn new(rise: Option<&'r RoofHold>, cost: f32, f: Frame) -> Self {
         let mut b = Self {
             rise,
             any: (cost, f),
@@ -88,7 +88,7 @@ pub(crate) fn stretch(
     pivot: f64,
     samples: &[[f64; 2]],
     distances: &DistanceMap,
-    rise: Option<&Rise>,
+    rise: Option<&RoofHold>,
 ) -> Frame {
     let with = |height: f64, lean: f64| Frame {
         pivot,
@@ -157,7 +157,7 @@ pub(crate) fn glasshouse(
     waist: f64,
     samples: &[[f64; 2]],
     distances: &DistanceMap,
-    rise: Option<&Rise>,
+    rise: Option<&RoofHold>,
 ) -> Frame {
     let cost = |f: &Frame| chamfer_cost(f, samples, distances);
     let mut best = Best::new(rise, cost(&frame), frame);
@@ -237,7 +237,7 @@ mod tests {
             "edges alone put the roof at {:.2}, not on the belt",
             roof_at(&alone)
         );
-        let rise = |at| Rise {
+        let rise = |at| RoofHold {
             at,
             top: roof.clone(),
         };

@@ -7,7 +7,7 @@ use restyle_sdk::template::{Anchor, Orientation, Template};
 
 use crate::anchor::AnchorFound;
 use crate::frame::Frame;
-use crate::height::{Rise, glasshouse, stretch};
+use crate::height::{RoofHold, glasshouse, stretch};
 use crate::register::{self, CpdParams, Deformation};
 use crate::select::{self, DistanceMap, EdgePoint, PointIndex};
 use crate::tuning::RISE_RANGE;
@@ -26,7 +26,7 @@ pub(crate) struct Fit {
     pub(crate) front_is: &'static str,
     /// Root-mean-square distance (frame units, capped at 0.05) from the
     /// template's samples to the nearest edge after the height search by
-    /// edges alone (not held to the silhouette's top, `height::Rise`):
+    /// edges alone (not held to the silhouette's top, `height::RoofHold`):
     /// how well the shape fits before the non-rigid step bends it.
     pub(crate) chamfer: f64,
 }
@@ -205,7 +205,7 @@ pub(crate) fn place(
         // The silhouette's top, where it is known, is the roof's.
         let rise = rise
             .filter(|at| RISE_RANGE[0] <= *at && *at <= RISE_RANGE[1])
-            .map(|at| Rise {
+            .map(|at| RoofHold {
                 at,
                 top: template
                     .curves
@@ -217,7 +217,7 @@ pub(crate) fn place(
             });
         let rise = rise.as_ref().filter(|r| !r.top.is_empty());
         let pivot = -ARCH_TOP * radius;
-        let searched = |rise: Option<&Rise>| {
+        let searched = |rise: Option<&RoofHold>| {
             let f = stretch(frame, pivot, &samples, distances, rise);
             // A waist below the arches' tops would tear the frame apart
             // there: it is taken at the pivot at the lowest.

@@ -680,7 +680,7 @@ pub const TOP_SHARE: f64 = 0.7;
 
 /// The height search prefers frames whose roof (the template's `topmost`
 /// curves between the axles) lies within this many wheelbases of the
-/// silhouette's top on a plain background (`height::Rise`). Measured
+/// silhouette's top on a plain background (`height::RoofHold`). Measured
 /// over the synthetic sets' car pictures with a plain background, the
 /// silhouette's top (`silhouette::Rise::roof`, within [`RISE_RANGE`]) is
 /// within 0.03 wheelbases of the truth's on 187 of 193 and within 0.06 on
@@ -716,7 +716,7 @@ pub const RISE_RANGE: [f64; 2] = [0.25, 1.0];
 pub const ROOF_SPAN: f64 = 0.25;
 
 /// ... where the cheapest such frame costs at most this many times the
-/// cheapest of all (`height::Rise`). At 1.25 / 1.5 / 2.0 (an earlier
+/// cheapest of all (`height::RoofHold`). At 1.25 / 1.5 / 2.0 (an earlier
 /// version of the rule: columns counted, not spanned, no 3×3 mean,
 /// `RISE_TOL` 0.04; 2026-12-22, one run each): every target 193 / 194 /
 /// 194 of 279 (seed 1) and 170 at each of 253 (seed 2), roofs 181 / 183 /
